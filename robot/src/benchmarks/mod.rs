@@ -1,0 +1,3 @@
+//! Benchmarks behind `foothold bench ...`: each returns a serialisable report.
+
+pub mod perception;

@@ -1,0 +1,768 @@
+//! End-to-end tests of the pipeline on the synthetic terrains, with answers derived from their
+//! geometry.
+//!
+//! Default map: 33 x 33 cells of 3 cm, body at the origin with yaw 0, so row `r` spans grid (and
+//! world) x in `[(r - 16.5) * 0.03, (r - 15.5) * 0.03)` and cell centres sit on multiples of 3 cm.
+//! Terrain edges are placed at least 1.5 cm inside a cell where possible, so which cell holds
+//! the upper side of an edge is decided by the geometry, not by where the samples happened to
+//! fall. The noise-free runs use a dense cloud (60 000 points, ~55 per cell) so that every part of
+//! a cell that is 0.5 cm wide holds points (P(empty) ~ e^-9 per cell): the answer is then a pure
+//! function of the geometry and can be checked cell by cell.
+//!
+//! What the geometry predicts (derived in the module docs of `segmentation` and `erosion`): a
+//! riser lying in row `k` makes row `k` the upper tread's first row; rows `k - 1` and `k` see
+//! both levels in their 3x3 and get tilted normals, so the lower plane ends at `k - 2` and the
+//! upper starts at `k + 1`; erosion then removes one more row on each side and the map's border
+//! ring. A void (no points) does not tilt normals, so a plane bordering a void reaches the void.
+
+#![allow(clippy::unwrap_used)]
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+use super::synthetic::{
+    CloudConfig, Terrain, body_pose_over, example_body_from_sensor, generate_cloud,
+};
+use super::*;
+
+const RES_M: f64 = 0.03;
+/// Rows (= columns) of the default map.
+const N: usize = 33;
+/// Body height above the ground under it.
+const BODY_HEIGHT_M: f64 = 0.35;
+
+fn dense() -> CloudConfig {
+    CloudConfig {
+        points: 60_000,
+        ..CloudConfig::default()
+    }
+}
+
+/// The noise: 1 cm Gaussian z noise and 2 % outliers, at the paper's 20 000 points.
+fn noisy(seed: u64) -> CloudConfig {
+    CloudConfig {
+        noise_std_m: 0.01,
+        outlier_fraction: 0.02,
+        seed,
+        ..CloudConfig::default()
+    }
+}
+
+fn observe_with(config: PerceptionConfig, terrain: &Terrain, cloud: &CloudConfig) -> TerrainOutput {
+    let mut perception = TerrainPerception::new(config).unwrap();
+    let pose = body_pose_over(terrain, [0.0, 0.0], BODY_HEIGHT_M, 0.0, 0.0);
+    let mut points = Vec::new();
+    generate_cloud(
+        terrain,
+        cloud,
+        &pose,
+        &example_body_from_sensor(),
+        &mut points,
+    );
+    perception
+        .update(&points, &example_body_from_sensor(), &pose)
+        .unwrap()
+        .clone()
+}
+
+fn observe(terrain: &Terrain, cloud: &CloudConfig) -> TerrainOutput {
+    observe_with(PerceptionConfig::default(), terrain, cloud)
+}
+
+/// Row of the default map holding grid x.
+fn row_at(x_m: f64) -> usize {
+    GridGeometry::from_lengths(1.0, 1.0, RES_M)
+        .cell_at(x_m, 0.0)
+        .unwrap()
+        .0
+}
+
+fn angle_deg(n: [f32; 3], reference: [f64; 3]) -> f64 {
+    let dot: f64 = (0..3).map(|k| f64::from(n[k]) * reference[k]).sum();
+    let norm: f64 = n.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>().sqrt();
+    (dot / norm.max(1e-12)).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+/// Plane rows of a level-stepped terrain whose risers lie in `riser_rows` (ascending): each
+/// level's rows, less one row on each side that has a riser.
+fn stepped_plane_rows(riser_rows: &[usize]) -> Vec<(usize, usize)> {
+    let mut bounds = vec![0];
+    bounds.extend_from_slice(riser_rows);
+    bounds.push(N);
+    bounds
+        .windows(2)
+        .enumerate()
+        .map(|(k, w)| {
+            let lo = if k == 0 { w[0] } else { w[0] + 1 };
+            let hi = if w[1] == N { N - 1 } else { w[1] - 2 };
+            (lo, hi)
+        })
+        .filter(|(lo, hi)| lo <= hi)
+        .collect()
+}
+
+/// Checks plane, safe and edge masks cell by cell against full-width row bands of planes.
+fn assert_row_band_masks(out: &TerrainOutput, bands: &[(usize, usize)]) {
+    assert_eq!(out.regions.len(), bands.len(), "plane count");
+    for row in 0..N {
+        let band = bands.iter().find(|(lo, hi)| (*lo..=*hi).contains(&row));
+        for col in 0..N {
+            let i = out.geometry.index(row, col);
+            assert_eq!(
+                out.plane_id[i] != NO_PLANE,
+                band.is_some(),
+                "plane at ({row}, {col})"
+            );
+            let safe =
+                band.is_some_and(|(lo, hi)| row > *lo && row < *hi) && col > 0 && col + 1 < N;
+            assert_eq!(out.safe[i], safe, "safe at ({row}, {col})");
+            assert_eq!(
+                out.edge[i],
+                band.is_some() && !safe,
+                "edge at ({row}, {col})"
+            );
+        }
+    }
+}
+
+/// Region containing the cell at grid `(x, 0)`.
+fn region_at(out: &TerrainOutput, x_m: f64) -> &PlanarRegion {
+    let id = out.plane_id[out.geometry.index(row_at(x_m), N / 2)];
+    assert_ne!(id, NO_PLANE, "no plane at x = {x_m}");
+    &out.regions[id as usize - 1]
+}
+
+const UP: [f64; 3] = [0.0, 0.0, 1.0];
+
+// ---------------------------------------------------------------------------------------------
+// Flat ground
+
+#[test]
+fn flat_ground_is_one_plane_whose_only_edge_is_the_map_border() {
+    let out = observe(&Terrain::flat(), &dense());
+    assert_row_band_masks(&out, &[(0, N - 1)]);
+    assert_eq!(out.regions[0].cell_count as usize, N * N);
+    // Exactly coplanar heights: normals are vertical to rounding.
+    for i in 0..N * N {
+        assert!(angle_deg(out.normals[i], UP) < 1e-3);
+    }
+    assert!(out.stairs.is_none());
+    // The centre is 16 cells from the unsafe border ring.
+    let centre = out.distance_to_edge_m[out.geometry.index(16, 16)];
+    assert!((centre - 16.0 * 0.03).abs() < 1e-5, "{centre}");
+}
+
+#[test]
+fn flat_ground_with_noise_and_outliers_is_still_one_level_plane() {
+    for seed in [1, 2, 3] {
+        let out = observe(&Terrain::flat(), &noisy(seed));
+        assert_eq!(out.regions.len(), 1, "seed {seed}");
+        // The mean of ~1000 normals whose own error is a few degrees: well inside 1 degree.
+        assert!(angle_deg(out.regions[0].normal, UP) < 1.0);
+        // Surviving outlier clusters may punch holes, but most of the map stays one plane.
+        assert!(out.regions[0].cell_count as usize > N * N * 8 / 10);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 15 degree ramp
+
+#[test]
+fn ramp_15_deg_is_two_planes_split_at_the_kink_with_exact_normals() {
+    // The slope starts at x = 0.06, the centre of row 18. Max-z heights: rows <= 17 at 0, row 18
+    // at 0.004, then +0.008 per row. Row 17's 3x3 tilts 3.8 degrees (joins the ground), row 18's
+    // 11.3 degrees (more than 10 from the ground, 3.7 from the ramp), rows >= 19 exactly 15.
+    let out = observe(&Terrain::ramp_15_deg(0.06), &dense());
+    assert_row_band_masks(&out, &[(0, 17), (18, N - 1)]);
+    let slope = 15.0f64.to_radians();
+    let ramp_normal = [-slope.sin(), 0.0, slope.cos()];
+    for i in 0..N * N {
+        if out.safe[i] {
+            let truth = if out.geometry.row_col(i).0 < 18 {
+                UP
+            } else {
+                ramp_normal
+            };
+            assert!(angle_deg(out.normals[i], truth) < 1.0, "cell {i}");
+        }
+    }
+    // Region means include their one kink row (3.8 of 15, 11.3 of 15 degrees off): < 0.3 degree.
+    assert!(angle_deg(region_at(&out, -0.3).normal, UP) < 1.0);
+    assert!(angle_deg(region_at(&out, 0.3).normal, ramp_normal) < 1.0);
+    assert!(out.stairs.is_none(), "a ramp is not stairs");
+}
+
+#[test]
+fn ramp_15_deg_with_noise_and_outliers_keeps_two_planes_and_their_normals() {
+    let slope = 15.0f64.to_radians();
+    let ramp_normal = [-slope.sin(), 0.0, slope.cos()];
+    for seed in [1, 2, 3] {
+        let out = observe(&Terrain::ramp_15_deg(0.06), &noisy(seed));
+        assert_eq!(out.regions.len(), 2, "seed {seed}");
+        assert!(angle_deg(region_at(&out, -0.3).normal, UP) < 1.0);
+        assert!(angle_deg(region_at(&out, 0.3).normal, ramp_normal) < 1.0);
+    }
+}
+
+#[test]
+fn ramp_seen_by_a_yawed_robot_has_its_normal_rotated_into_the_grid_frame() {
+    // Grid axes follow the body yaw, so a world normal (-sin 15, 0, cos 15) appears in the grid
+    // frame rotated by -yaw.
+    let yaw = 30.0f64.to_radians();
+    let terrain = Terrain::ramp_15_deg(-2.0);
+    let pose = body_pose_over(&terrain, [1.0, 0.5], BODY_HEIGHT_M, yaw, 0.0);
+    let mut points = Vec::new();
+    generate_cloud(
+        &terrain,
+        &dense(),
+        &pose,
+        &example_body_from_sensor(),
+        &mut points,
+    );
+    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
+    let out = perception
+        .update(&points, &example_body_from_sensor(), &pose)
+        .unwrap();
+    assert!((out.world_from_grid.yaw_rad - yaw).abs() < 1e-9);
+    assert!((out.world_from_grid.x_m - 1.0).abs() < 1e-9);
+    assert_eq!(out.regions.len(), 1);
+    let s = 15.0f64.to_radians().sin();
+    let expected = [-s * yaw.cos(), s * yaw.sin(), 15.0f64.to_radians().cos()];
+    assert!(angle_deg(out.regions[0].normal, expected) < 0.1);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stairs
+
+/// Riser rows, plane bands and the tread the pipeline should measure, for risers at `risers_x_m`.
+fn stairs_answer(risers_x_m: &[f64]) -> (Vec<usize>, Vec<(usize, usize)>) {
+    let riser_rows: Vec<usize> = risers_x_m.iter().map(|&x| row_at(x)).collect();
+    let bands = stepped_plane_rows(&riser_rows);
+    (riser_rows, bands)
+}
+
+/// Riser within 1 cm (one cell's height error: the two planes' max-z bias cancels in the
+/// difference), tread within 3 cm (one cell: both planes lose the same riser row).
+fn assert_stairs(out: &TerrainOutput, riser_m: f64, tread_m: f64) {
+    let e = out.stairs.expect("stairs ahead");
+    assert!((e.riser_m - riser_m).abs() <= 0.01, "riser {}", e.riser_m);
+    assert!(
+        (e.tread_m - tread_m).abs() <= 0.03 + 1e-9,
+        "tread {}",
+        e.tread_m
+    );
+    let angle = riser_m.atan2(tread_m);
+    // atan's slope at these angles is < 1/tread, so 1 cm + 3 cm errors move it < 6 degrees.
+    assert!((e.angle_rad - angle).abs() < 6.0f64.to_radians());
+}
+
+#[test]
+fn stairs_i_gives_three_planes_riser_tread_and_exact_edges() {
+    // Risers at 0.06 (row 18) and 0.36 (row 28), each 1.5 cm inside its cell.
+    let (risers, bands) = stairs_answer(&[0.06, 0.36]);
+    assert_eq!(risers, [18, 28]);
+    let out = observe(&Terrain::stairs_i(0.06), &dense());
+    assert_row_band_masks(&out, &bands);
+    assert_stairs(&out, 0.135, 0.30);
+    // Tread rows 19 and 29: the measured tread is exactly 10 cells.
+    let e = out.stairs.unwrap();
+    assert!((e.tread_m - 0.30).abs() < 1e-9);
+    for i in 0..N * N {
+        if out.plane_id[i] != NO_PLANE {
+            assert!(angle_deg(out.normals[i], UP) < 1.0, "cell {i}");
+        }
+    }
+}
+
+#[test]
+fn stairs_ii_gives_four_planes_riser_tread_and_exact_edges() {
+    // Risers at 0.03 (row 17), 0.23 (row 24), 0.43 (row 30).
+    let (risers, bands) = stairs_answer(&[0.03, 0.23, 0.43]);
+    assert_eq!(risers, [17, 24, 30]);
+    let out = observe(&Terrain::stairs_ii(0.03), &dense());
+    assert_row_band_masks(&out, &bands);
+    // First rows 18 and 25: 7 cells = 0.21 m for a 0.20 m tread (quantisation, < 1 cell).
+    assert_stairs(&out, 0.15, 0.20);
+    for i in 0..N * N {
+        if out.plane_id[i] != NO_PLANE {
+            assert!(angle_deg(out.normals[i], UP) < 1.0, "cell {i}");
+        }
+    }
+}
+
+/// Under noise: same plane count, level mean normals, riser and tread; and safety, the property
+/// that matters: no safe cell within the rows the geometry makes unsafe around each riser.
+fn assert_noisy_stairs(terrain: Terrain, risers_x_m: &[f64], riser_m: f64, tread_m: f64) {
+    let (riser_rows, bands) = stairs_answer(risers_x_m);
+    for seed in [1, 2, 3] {
+        let out = observe(&terrain, &noisy(seed));
+        assert_eq!(out.regions.len(), bands.len(), "seed {seed}");
+        for r in &out.regions {
+            assert!(angle_deg(r.normal, UP) < 1.0, "seed {seed} region {}", r.id);
+        }
+        assert_stairs(&out, riser_m, tread_m);
+        for i in 0..N * N {
+            let row = out.geometry.row_col(i).0;
+            let near_riser = riser_rows.iter().any(|&k| row + 2 >= k && row <= k + 1);
+            assert!(
+                !(near_riser && out.safe[i]),
+                "seed {seed}: safe cell {i} at a riser"
+            );
+        }
+    }
+}
+
+#[test]
+fn stairs_i_with_noise_and_outliers_keeps_planes_riser_and_tread() {
+    assert_noisy_stairs(Terrain::stairs_i(0.06), &[0.06, 0.36], 0.135, 0.30);
+}
+
+#[test]
+fn stairs_ii_with_noise_and_outliers_keeps_planes_riser_and_tread() {
+    assert_noisy_stairs(Terrain::stairs_ii(0.03), &[0.03, 0.23, 0.43], 0.15, 0.20);
+}
+
+#[test]
+fn stairs_ii_on_the_large_map_measures_the_tread_in_whole_cells() {
+    // 4 m x 4 m at 2 cm: the 0.20 m tread is 10 cells, so the quantisation error vanishes when
+    // both risers sit 1 cm inside their cells (risers at 0.01 + 0.2 k, cells [0.02 j, 0.02 j+0.02)).
+    let config = PerceptionConfig {
+        length_x_m: 4.0,
+        length_y_m: 4.0,
+        resolution_m: 0.02,
+        ..PerceptionConfig::default()
+    };
+    let cloud = CloudConfig {
+        points: 400_000,
+        half_extent_m: [2.0, 2.0],
+        ..CloudConfig::default()
+    };
+    let out = observe_with(config, &Terrain::stairs_ii(0.01), &cloud);
+    assert_eq!(out.geometry.cells(), 40_000);
+    let e = out.stairs.expect("stairs ahead");
+    assert!((e.riser_m - 0.15).abs() < 1e-3, "riser {}", e.riser_m);
+    assert!((e.tread_m - 0.20).abs() < 1e-6, "tread {}", e.tread_m);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stepping stones
+
+/// Rows (and columns) of the three stones on the map: centres at -0.3, 0 and 0.3, edges at
+/// centre +- 0.09, each 1.5 cm inside a cell, so each stone covers 7 cells.
+const STONE_SPANS: [(usize, usize); 3] = [(3, 9), (13, 19), (23, 29)];
+
+fn stone_of(rc: usize) -> Option<(usize, usize)> {
+    STONE_SPANS
+        .iter()
+        .copied()
+        .find(|(lo, hi)| (*lo..=*hi).contains(&rc))
+}
+
+#[test]
+fn stepping_stones_are_nine_planes_with_exact_rims() {
+    let out = observe(&Terrain::stepping_stones(), &dense());
+    assert_eq!(out.regions.len(), 9);
+    for r in &out.regions {
+        assert_eq!(r.cell_count, 49);
+        assert!(angle_deg(r.normal, UP) < 1e-3);
+        assert_eq!(out.region_boundary(r).len(), 49 - 25);
+    }
+    for i in 0..N * N {
+        let (row, col) = out.geometry.row_col(i);
+        let stone = stone_of(row).zip(stone_of(col));
+        assert_eq!(out.valid[i], stone.is_some(), "valid at ({row}, {col})");
+        assert_eq!(out.plane_id[i] != NO_PLANE, stone.is_some());
+        let safe =
+            stone.is_some_and(|((r0, r1), (c0, c1))| row > r0 && row < r1 && col > c0 && col < c1);
+        assert_eq!(out.safe[i], safe, "safe at ({row}, {col})");
+    }
+    // The middle of a stone is 3 cells from its rim.
+    let d = out.distance_to_edge_m[out.geometry.index(16, 16)];
+    assert!((d - 0.09).abs() < 1e-5, "{d}");
+}
+
+#[test]
+fn stepping_stones_with_noise_and_outliers_stay_nine_safe_islands() {
+    for seed in [1, 2, 3] {
+        let out = observe(&Terrain::stepping_stones(), &noisy(seed));
+        assert_eq!(out.regions.len(), 9, "seed {seed}");
+        for r in &out.regions {
+            assert!(angle_deg(r.normal, UP) < 1.0);
+        }
+        for i in 0..N * N {
+            let (row, col) = out.geometry.row_col(i);
+            let interior = stone_of(row)
+                .zip(stone_of(col))
+                .is_some_and(|((r0, r1), (c0, c1))| row > r0 && row < r1 && col > c0 && col < c1);
+            assert!(
+                !out.safe[i] || interior,
+                "seed {seed}: safe cell off a stone interior"
+            );
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 5 cm gap
+
+/// Trench from x = 0.09 (row 19's centre) to 0.14: row 19 keeps platform points on its first
+/// 1.5 cm, row 20 lies wholly inside the trench, row 21 has platform from 0.14 on.
+const TRENCH_ROW: usize = 20;
+
+fn assert_gap(out: &TerrainOutput) {
+    assert_row_band_masks(out, &[(0, TRENCH_ROW - 1), (TRENCH_ROW + 1, N - 1)]);
+    for col in 0..N {
+        assert!(!out.valid[out.geometry.index(TRENCH_ROW, col)]);
+    }
+    assert!(out.stairs.is_none());
+}
+
+#[test]
+fn gap_of_5_cm_without_returns_splits_the_ground_and_is_never_a_plane() {
+    let out = observe(&Terrain::gap_5_cm(0.09, None), &dense());
+    assert_gap(&out);
+    assert_eq!(out.stats.hole_cells, 0);
+}
+
+#[test]
+fn gap_of_5_cm_with_a_deep_floor_is_marked_a_hole_not_filled_by_the_median() {
+    let out = observe(&Terrain::gap_5_cm(0.09, Some(0.5)), &dense());
+    assert_gap(&out);
+    assert_eq!(out.stats.hole_cells, N);
+}
+
+#[test]
+fn gap_with_noise_and_outliers_is_never_a_plane_and_never_safe_at_the_rims() {
+    for floor in [None, Some(0.5)] {
+        for seed in [1, 2, 3] {
+            let out = observe(&Terrain::gap_5_cm(0.09, floor), &noisy(seed));
+            assert_eq!(out.regions.len(), 2, "seed {seed} floor {floor:?}");
+            for col in 0..N {
+                let i = out.geometry.index(TRENCH_ROW, col);
+                assert_eq!(out.plane_id[i], NO_PLANE);
+                for row in TRENCH_ROW - 1..=TRENCH_ROW + 1 {
+                    assert!(!out.safe[out.geometry.index(row, col)]);
+                }
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Pose handling
+
+#[test]
+fn body_pitch_and_roll_do_not_tilt_the_gravity_aligned_map() {
+    let terrain = Terrain::flat();
+    let pose = Isometry3::from_parts(
+        Translation3::new(-3.0, 7.0, BODY_HEIGHT_M),
+        UnitQuaternion::from_euler_angles(0.1, -0.2, 2.0),
+    );
+    let mut points = Vec::new();
+    generate_cloud(
+        &terrain,
+        &dense(),
+        &pose,
+        &example_body_from_sensor(),
+        &mut points,
+    );
+    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
+    let out = perception
+        .update(&points, &example_body_from_sensor(), &pose)
+        .unwrap();
+    assert_eq!(out.regions.len(), 1);
+    assert!(angle_deg(out.regions[0].normal, UP) < 1e-3);
+    assert!(out.regions[0].centroid_m[2].abs() < 1e-5);
+    assert!((out.world_from_grid.yaw_rad - 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn moving_robot_and_stairs_together_gives_the_same_map() {
+    let here = observe(&Terrain::stairs_ii(0.03), &dense());
+    let terrain = Terrain::stairs_ii(5.03);
+    let pose = body_pose_over(&terrain, [5.0, -4.0], BODY_HEIGHT_M, 0.0, 0.0);
+    let mut points = Vec::new();
+    generate_cloud(
+        &terrain,
+        &dense(),
+        &pose,
+        &example_body_from_sensor(),
+        &mut points,
+    );
+    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
+    let there = perception
+        .update(&points, &example_body_from_sensor(), &pose)
+        .unwrap();
+    assert_eq!(here.plane_id, there.plane_id);
+    assert_eq!(here.safe, there.safe);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad input
+
+fn level_pose() -> Isometry3<f64> {
+    Isometry3::translation(0.0, 0.0, BODY_HEIGHT_M)
+}
+
+#[test]
+fn empty_cloud_gives_an_all_invalid_map_not_an_error() {
+    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
+    let out = perception
+        .update(&[], &example_body_from_sensor(), &level_pose())
+        .unwrap();
+    assert_eq!(out.stats.points.received, 0);
+    assert!(out.valid.iter().all(|v| !v));
+    assert!(out.heights_m.iter().all(|h| h.is_nan()));
+    assert!(out.regions.is_empty() && out.stairs.is_none());
+    assert_eq!(out.candidates, [0; 4]);
+    assert_eq!(out.stair_state, StairState::OnGround);
+}
+
+#[test]
+fn all_nan_cloud_is_dropped_and_counted() {
+    let points = vec![[f32::NAN, 0.0, f32::NAN]; 1000];
+    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
+    let out = perception
+        .update(&points, &example_body_from_sensor(), &level_pose())
+        .unwrap();
+    assert_eq!(out.stats.points.non_finite, 1000);
+    assert_eq!(out.stats.points.binned, 0);
+    assert!(out.valid.iter().all(|v| !v));
+}
+
+#[test]
+fn far_and_off_map_points_are_dropped_and_counted() {
+    let points = [[1e30, 0.0, 0.0], [5.0, 0.0, 0.0], [0.0, 0.0, -0.4]];
+    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
+    let out = perception
+        .update(&points, &Isometry3::identity(), &level_pose())
+        .unwrap();
+    let s = out.stats.points;
+    assert_eq!((s.out_of_range, s.outside_map, s.binned), (1, 1, 1));
+}
+
+#[test]
+fn pose_with_nan_is_a_typed_error_and_keeps_the_previous_output() {
+    let terrain = Terrain::flat();
+    let mut points = Vec::new();
+    generate_cloud(
+        &terrain,
+        &dense(),
+        &level_pose(),
+        &example_body_from_sensor(),
+        &mut points,
+    );
+    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
+    perception
+        .update(&points, &example_body_from_sensor(), &level_pose())
+        .unwrap();
+    let bad = Isometry3::translation(f64::NAN, 0.0, 0.0);
+    assert_eq!(
+        perception
+            .update(&points, &example_body_from_sensor(), &bad)
+            .unwrap_err(),
+        PerceptionError::NonFinitePose {
+            pose: "world_from_body"
+        }
+    );
+    assert_eq!(
+        perception.update(&points, &bad, &level_pose()).unwrap_err(),
+        PerceptionError::NonFinitePose {
+            pose: "body_from_sensor"
+        }
+    );
+    assert_eq!(perception.output().regions.len(), 1);
+}
+
+#[test]
+fn ten_million_points_are_refused_by_default_and_binned_when_allowed() {
+    // Points spread over 3 m x 3 m: most fall off the 1 m map and are counted there.
+    let cloud = CloudConfig {
+        points: 10_000_000,
+        half_extent_m: [1.5, 1.5],
+        ..CloudConfig::default()
+    };
+    let mut points = Vec::new();
+    let pose = level_pose();
+    generate_cloud(
+        &Terrain::flat(),
+        &cloud,
+        &pose,
+        &example_body_from_sensor(),
+        &mut points,
+    );
+    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
+    assert_eq!(
+        perception
+            .update(&points, &example_body_from_sensor(), &pose)
+            .unwrap_err(),
+        PerceptionError::TooManyPoints {
+            points: 10_000_000,
+            max_points: 4_000_000
+        }
+    );
+    let config = PerceptionConfig {
+        max_points: 20_000_000,
+        ..PerceptionConfig::default()
+    };
+    let mut perception = TerrainPerception::new(config).unwrap();
+    let out = perception
+        .update(&points, &example_body_from_sensor(), &pose)
+        .unwrap();
+    let s = out.stats.points;
+    assert_eq!(s.received, 10_000_000);
+    assert_eq!(
+        s.binned + s.outside_map + s.out_of_range + s.non_finite,
+        s.received
+    );
+    // The map covers 0.99^2 of 9 m^2: about 10.9 % of the points.
+    assert!((s.binned as f64 / 1e7 - 0.99 * 0.99 / 9.0).abs() < 0.002);
+    assert_eq!(out.regions.len(), 1);
+}
+
+#[test]
+fn invalid_config_is_refused_when_built() {
+    let config = PerceptionConfig {
+        resolution_m: -0.03,
+        ..PerceptionConfig::default()
+    };
+    let err = TerrainPerception::new(config).unwrap_err();
+    assert_eq!(err.field, "resolution_m");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stair state machine driven by the real pipeline
+
+/// Body x, z and pitch for a robot walking along +x over `terrain`: the body sits
+/// `BODY_HEIGHT_M` above the mean ground under its hips (+-0.2 m) and pitches to their slope.
+fn walking_pose(terrain: &Terrain, x_m: f64) -> Isometry3<f64> {
+    let front = terrain.height_at(x_m + 0.2, 0.0).unwrap_or(0.0);
+    let rear = terrain.height_at(x_m - 0.2, 0.0).unwrap_or(0.0);
+    // Nose up is a negative rotation about +y.
+    let pitch = -(front - rear).atan2(0.4);
+    Isometry3::from_parts(
+        Translation3::new(x_m, 0.0, 0.5 * (front + rear) + BODY_HEIGHT_M),
+        UnitQuaternion::from_euler_angles(0.0, pitch, 0.0),
+    )
+}
+
+#[test]
+fn walking_up_stairs_ii_goes_through_all_four_stair_states_in_order() {
+    // Five Stairs II steps from x = 1.0 (top landing from 1.8 m), walked in 1 cm steps (one map
+    // per cm, as at 80 Hz and 0.8 m/s... far faster than the paper's 4 cm/s, so fewer updates
+    // per phase than in reality: a harder test of the debounce).
+    let terrain = Terrain::Stairs {
+        first_riser_x_m: 1.0,
+        tread_m: 0.20,
+        riser_m: 0.15,
+        steps: 5,
+    };
+    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
+    let mut points = Vec::new();
+    let mut visited = vec![StairState::OnGround];
+    let mut stairs_seen = false;
+    let mut trace = String::new();
+    for k in 0..=300u32 {
+        let x = 0.0 + 0.01 * f64::from(k);
+        let pose = walking_pose(&terrain, x);
+        let cloud = CloudConfig {
+            seed: k.into(),
+            ..CloudConfig::default()
+        };
+        generate_cloud(
+            &terrain,
+            &cloud,
+            &pose,
+            &example_body_from_sensor(),
+            &mut points,
+        );
+        let out = perception
+            .update(&points, &example_body_from_sensor(), &pose)
+            .unwrap();
+        if let Some(e) = out.stairs {
+            stairs_seen = true;
+            assert!(
+                (e.riser_m - 0.15).abs() <= 0.01,
+                "x {x}: riser {}",
+                e.riser_m
+            );
+            assert!(
+                (e.tread_m - 0.20).abs() <= 0.03 + 1e-9,
+                "x {x}: tread {}",
+                e.tread_m
+            );
+        }
+        if visited.last() != Some(&out.stair_state) {
+            visited.push(out.stair_state);
+        }
+        let input = StairMachineInput {
+            candidates: out.candidates,
+            body_pitch_rad: 0.0,
+        };
+        trace.push_str(&format!(
+            "x {x:.2} c {:?} ratio {:+.2} pitch {:.1} {:?}\n",
+            out.candidates,
+            input.ratio(),
+            pose.rotation.euler_angles().1.to_degrees(),
+            out.stair_state
+        ));
+    }
+    if std::env::var_os("FOOTHOLD_TRACE").is_some() {
+        println!("{trace}");
+    }
+    assert!(stairs_seen);
+    assert_eq!(
+        visited,
+        [
+            StairState::OnGround,
+            StairState::StartStairs,
+            StairState::OnStairs,
+            StairState::EndStairs,
+            StairState::OnGround,
+        ]
+    );
+}
+
+#[test]
+fn zz_debug_dump() {
+    for (name, t) in [
+        ("stairs2", Terrain::stairs_ii(0.03)),
+        ("stones", Terrain::stepping_stones()),
+        ("gapfloor", Terrain::gap_5_cm(0.09, Some(0.5))),
+    ] {
+        let out = observe(&t, &noisy(1));
+        println!("== {name}: {} regions", out.regions.len());
+        for r in &out.regions {
+            println!(
+                "  region {} cells {} normal {:?} tilt {:.2} centroid {:?}",
+                r.id,
+                r.cell_count,
+                r.normal,
+                angle_deg(r.normal, UP),
+                r.centroid_m
+            );
+        }
+        for row in 0..N {
+            let mut line = String::new();
+            for col in 0..N {
+                let i = out.geometry.index(row, col);
+                let id = out.plane_id[i];
+                line.push(if !out.valid[i] {
+                    ' '
+                } else if !out.has_normal[i] {
+                    '?'
+                } else if id == 0 {
+                    '.'
+                } else if out.safe[i] {
+                    char::from(b'A' + (id as u8 - 1) % 26)
+                } else {
+                    char::from(b'a' + (id as u8 - 1) % 26)
+                });
+            }
+            let i = out.geometry.index(row, 16);
+            println!(
+                "{row:2} {line} h={:.4} n={:?}",
+                out.heights_m[i], out.normals[i]
+            );
+        }
+    }
+}

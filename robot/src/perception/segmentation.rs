@@ -1,0 +1,339 @@
+//! Planar regions by BFS over cells with a normal.
+//!
+//! Only cells with a normal tilted at most `max_plane_tilt` from vertical take part. Cells are
+//! seeded in index order. A neighbour joins the region when it has a normal, is not yet
+//! visited, its normal is within the threshold angle of both the current cell's normal and the
+//! region's running mean normal (the second test stops slow drift across a rounded kink), and its
+//! height differs from the current cell's by less than the step threshold. Regions with fewer than
+//! the minimum cell count are not planes: their cells get id 0 (and stay visited).
+//!
+//! Boundary representation: a region's boundary is the list of its cells (flat indices, BFS order)
+//! with at least one 4-neighbour outside the region or off the map, stored contiguously in one
+//! shared buffer; [`PlanarRegion::boundary`] is the range into it. Not a polygon.
+
+use std::ops::Range;
+
+use super::config::Connectivity;
+use super::heightmap::GridGeometry;
+
+/// Plane id of a cell in no planar region.
+pub const NO_PLANE: u32 = 0;
+
+/// One planar region. All vectors in the grid frame (z is world z).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanarRegion {
+    /// Region id, 1-based and consecutive in discovery order; never [`NO_PLANE`].
+    pub id: u32,
+    /// Mean unit normal of its interior (non-boundary) cells, or of all its cells if it has no
+    /// interior: border cells' PCA windows straddle the edge and lean towards the far side.
+    pub normal: [f32; 3],
+    /// Mean of its cell centres and heights, m.
+    pub centroid_m: [f32; 3],
+    /// Number of cells.
+    pub cell_count: u32,
+    /// `cell_count * resolution_m^2`, m^2.
+    pub area_m2: f32,
+    /// Range of this region's boundary cells in the shared boundary buffer.
+    pub boundary: Range<usize>,
+}
+
+/// Thresholds of the BFS, derived from the perception config.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentationParams {
+    /// Cosine of the largest angle between joined normals.
+    pub cos_max_angle: f32,
+    /// Cosine of the largest tilt from vertical of a plane cell's normal.
+    pub cos_max_tilt: f32,
+    /// Largest height difference between joined neighbours, m.
+    pub max_step_m: f32,
+    /// 4- or 8-neighbour joins.
+    pub connectivity: Connectivity,
+    /// Regions with fewer cells are not planes.
+    pub min_region_cells: usize,
+}
+
+/// Output buffers of the segmentation stage.
+pub struct Segments<'a> {
+    /// Plane id per cell ([`NO_PLANE`] for none).
+    pub plane_id: &'a mut [u32],
+    /// The regions, by id (`regions[id - 1]`); cleared first. Capacity is reserved by the caller.
+    pub regions: &'a mut Vec<PlanarRegion>,
+    /// Boundary cells of all regions, see [`PlanarRegion::boundary`]; cleared first.
+    pub boundary_cells: &'a mut Vec<u32>,
+}
+
+const N4: [(isize, isize); 4] = [(-1, 0), (1, 0), (0, -1), (0, 1)];
+const N8: [(isize, isize); 8] = [
+    (-1, 0),
+    (1, 0),
+    (0, -1),
+    (0, 1),
+    (-1, -1),
+    (-1, 1),
+    (1, -1),
+    (1, 1),
+];
+
+/// Scratch space of the BFS, sized once.
+#[derive(Clone, Debug)]
+pub struct Segmenter {
+    queue: Vec<u32>,
+    visited: Vec<bool>,
+}
+
+#[inline]
+fn dot(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline]
+fn neighbour(geometry: &GridGeometry, row: usize, col: usize, d: (isize, isize)) -> Option<usize> {
+    let r = row.checked_add_signed(d.0)?;
+    let c = col.checked_add_signed(d.1)?;
+    (r < geometry.rows && c < geometry.cols).then(|| r * geometry.cols + c)
+}
+
+impl Segmenter {
+    /// Scratch for a grid of `cells` cells.
+    pub fn new(cells: usize) -> Self {
+        Self {
+            queue: Vec::with_capacity(cells),
+            visited: vec![false; cells],
+        }
+    }
+
+    /// Segments the map into planar regions. Per-cell slices have `geometry.cells()` entries.
+    pub fn segment(
+        &mut self,
+        geometry: &GridGeometry,
+        heights_m: &[f32],
+        normals: &[[f32; 3]],
+        has_normal: &[bool],
+        params: &SegmentationParams,
+        out: Segments<'_>,
+    ) {
+        let Segments {
+            plane_id,
+            regions,
+            boundary_cells,
+        } = out;
+        plane_id.fill(NO_PLANE);
+        regions.clear();
+        boundary_cells.clear();
+        self.visited.fill(false);
+        let offsets: &[(isize, isize)] = match params.connectivity {
+            Connectivity::Four => &N4,
+            Connectivity::Eight => &N8,
+        };
+        let res = geometry.resolution_m as f32;
+        let mut next_id: u32 = 1;
+        for seed in 0..geometry.cells() {
+            if self.visited[seed] || !has_normal[seed] || normals[seed][2] < params.cos_max_tilt {
+                continue;
+            }
+            self.queue.clear();
+            self.queue.push(seed as u32);
+            self.visited[seed] = true;
+            plane_id[seed] = next_id;
+            let mut normal_sum = normals[seed].map(f64::from);
+            let mut head = 0;
+            while head < self.queue.len() {
+                let cell = self.queue[head] as usize;
+                head += 1;
+                let (row, col) = geometry.row_col(cell);
+                let own_normal = &normals[cell];
+                let own_height = heights_m[cell];
+                let sum_norm = (normal_sum[0] * normal_sum[0]
+                    + normal_sum[1] * normal_sum[1]
+                    + normal_sum[2] * normal_sum[2])
+                    .sqrt();
+                // Unit normals summed: the norm is >= 1 unless they cancel, which upward normals
+                // cannot; fall back to the own normal rather than divide by ~0.
+                let mean = if sum_norm > 1e-6 {
+                    normal_sum.map(|s| (s / sum_norm) as f32)
+                } else {
+                    *own_normal
+                };
+                for &d in offsets {
+                    let Some(j) = neighbour(geometry, row, col, d) else {
+                        continue;
+                    };
+                    if self.visited[j] || !has_normal[j] {
+                        continue;
+                    }
+                    let n = &normals[j];
+                    if n[2] < params.cos_max_tilt
+                        || dot(n, own_normal) < params.cos_max_angle
+                        || dot(n, &mean) < params.cos_max_angle
+                        || (heights_m[j] - own_height).abs() >= params.max_step_m
+                    {
+                        continue;
+                    }
+                    self.visited[j] = true;
+                    plane_id[j] = next_id;
+                    for (sum, v) in normal_sum.iter_mut().zip(n) {
+                        *sum += f64::from(*v);
+                    }
+                    self.queue.push(j as u32);
+                }
+            }
+            if self.queue.len() < params.min_region_cells {
+                for &cell in &self.queue {
+                    plane_id[cell as usize] = NO_PLANE;
+                }
+                continue;
+            }
+            // Accepted: centroid, mean normal of the interior cells and boundary cells.
+            let mut centroid = [0.0f64; 3];
+            let mut interior_sum = [0.0f64; 3];
+            let start = boundary_cells.len();
+            for &cell in &self.queue {
+                let cell = cell as usize;
+                let (row, col) = geometry.row_col(cell);
+                let [x, y] = geometry.cell_centre_m(row, col);
+                centroid[0] += x;
+                centroid[1] += y;
+                centroid[2] += f64::from(heights_m[cell]);
+                let on_boundary = N4.iter().any(|&d| {
+                    neighbour(geometry, row, col, d).is_none_or(|j| plane_id[j] != next_id)
+                });
+                if on_boundary {
+                    boundary_cells.push(cell as u32);
+                } else {
+                    for (sum, v) in interior_sum.iter_mut().zip(&normals[cell]) {
+                        *sum += f64::from(*v);
+                    }
+                }
+            }
+            if boundary_cells.len() - start < self.queue.len() {
+                normal_sum = interior_sum;
+            }
+            let count = self.queue.len();
+            let sum_norm = (normal_sum[0] * normal_sum[0]
+                + normal_sum[1] * normal_sum[1]
+                + normal_sum[2] * normal_sum[2])
+                .sqrt();
+            let normal = if sum_norm > 1e-6 {
+                normal_sum.map(|s| (s / sum_norm) as f32)
+            } else {
+                [0.0, 0.0, 1.0]
+            };
+            regions.push(PlanarRegion {
+                id: next_id,
+                normal,
+                centroid_m: centroid.map(|s| (s / count as f64) as f32),
+                cell_count: count as u32,
+                area_m2: count as f32 * res * res,
+                boundary: start..boundary_cells.len(),
+            });
+            next_id += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> SegmentationParams {
+        SegmentationParams {
+            cos_max_angle: 10.0f32.to_radians().cos(),
+            cos_max_tilt: 30.0f32.to_radians().cos(),
+            max_step_m: 0.04,
+            connectivity: Connectivity::Four,
+            min_region_cells: 4,
+        }
+    }
+
+    struct Run {
+        plane_id: Vec<u32>,
+        regions: Vec<PlanarRegion>,
+        boundary: Vec<u32>,
+    }
+
+    fn run(g: &GridGeometry, heights: &[f32], normals: &[[f32; 3]], has: &[bool]) -> Run {
+        run_with(g, heights, normals, has, &params())
+    }
+
+    fn run_with(
+        g: &GridGeometry,
+        heights: &[f32],
+        normals: &[[f32; 3]],
+        has: &[bool],
+        params: &SegmentationParams,
+    ) -> Run {
+        let mut r = Run {
+            plane_id: vec![0; g.cells()],
+            regions: Vec::new(),
+            boundary: Vec::new(),
+        };
+        Segmenter::new(g.cells()).segment(
+            g,
+            heights,
+            normals,
+            has,
+            params,
+            Segments {
+                plane_id: &mut r.plane_id,
+                regions: &mut r.regions,
+                boundary_cells: &mut r.boundary,
+            },
+        );
+        r
+    }
+
+    #[test]
+    fn two_flat_levels_split_by_height_even_with_equal_normals() {
+        let g = GridGeometry::from_lengths(0.3, 0.18, 0.03);
+        let heights: Vec<f32> = (0..g.cells())
+            .map(|i| if g.row_col(i).0 < 5 { 0.0 } else { 0.1 })
+            .collect();
+        let normals = vec![[0.0, 0.0, 1.0]; g.cells()];
+        let has = vec![true; g.cells()];
+        let r = run(&g, &heights, &normals, &has);
+        assert_eq!(r.regions.len(), 2);
+        assert_eq!(r.regions[0].cell_count, 5 * 6);
+        assert!((r.regions[1].centroid_m[2] - 0.1).abs() < 1e-6);
+        // Every cell of a 5x6 block touches a side except the 3x4 interior.
+        assert_eq!(r.regions[0].boundary.len(), 5 * 6 - 3 * 4);
+        for &c in &r.boundary[r.regions[0].boundary.clone()] {
+            assert_eq!(r.plane_id[c as usize], 1);
+        }
+    }
+
+    #[test]
+    fn regions_below_the_minimum_size_are_not_planes() {
+        let g = GridGeometry::from_lengths(0.3, 0.3, 0.03);
+        let heights = vec![0.0; g.cells()];
+        let normals = vec![[0.0, 0.0, 1.0]; g.cells()];
+        let mut has = vec![false; g.cells()];
+        for (r, c) in [(1, 1), (1, 2), (2, 1)] {
+            has[g.index(r, c)] = true;
+        }
+        let r = run(&g, &heights, &normals, &has);
+        assert!(r.regions.is_empty());
+        assert!(r.plane_id.iter().all(|&id| id == NO_PLANE));
+    }
+
+    #[test]
+    fn a_gradual_bend_does_not_chain_two_slopes_into_one_plane() {
+        let params = SegmentationParams {
+            cos_max_tilt: 0.0,
+            ..params()
+        };
+        // Tilt limit off: this is about the angle test alone.
+        // Normals turn by 3 degrees per row: each neighbour pair is within 10 degrees, but the
+        // region mean test stops the region after ~10 degrees of total turn.
+        let g = GridGeometry::from_lengths(0.6, 0.09, 0.03);
+        let heights = vec![0.0; g.cells()];
+        let normals: Vec<[f32; 3]> = (0..g.cells())
+            .map(|i| {
+                let a = (3.0 * g.row_col(i).0 as f32).to_radians();
+                [-a.sin(), 0.0, a.cos()]
+            })
+            .collect();
+        let has = vec![true; g.cells()];
+        let r = run_with(&g, &heights, &normals, &has, &params);
+        assert!(r.regions.len() >= 3, "{} regions", r.regions.len());
+    }
+}
