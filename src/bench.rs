@@ -2,8 +2,34 @@
 
 use std::process::ExitCode;
 
+use foothold_robot::benchmarks;
+use serde::Serialize;
+
 use crate::BenchTarget;
 
-pub fn run(target: BenchTarget, _json: bool) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("benchmark {target:?} is not implemented yet in this build")
+fn print<T: Serialize + std::fmt::Debug>(report: &T, json: bool) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(report)?);
+    } else {
+        println!("{report:#?}");
+    }
+    Ok(())
+}
+
+pub fn run(target: BenchTarget, json: bool) -> anyhow::Result<ExitCode> {
+    eprintln!(
+        "benchmark {target:?}: one thread, release build; figures depend on this machine and its load"
+    );
+    match target {
+        BenchTarget::Perception => {
+            let report = benchmarks::perception::run(&benchmarks::perception::PerceptionBenchConfig::default())?;
+            print(&report, json)?;
+        }
+        BenchTarget::Mpc => print(&benchmarks::mpc::run(1000), json)?,
+        BenchTarget::Sim => {
+            let report = foothold_sim::bench::run(&foothold_sim::SimBenchConfig::default())?;
+            print(&report, json)?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -4,6 +4,8 @@
 
 mod bench;
 mod goal;
+mod nodes;
+mod run;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -48,18 +50,19 @@ impl NetworkArgs {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Simulator, robot and viewer in one process (the default command).
-    Demo,
+    /// Simulator, robot and viewer in one process, as Zenoh peers (the default command):
+    /// Stairs II at friction 0.2, served to a web viewer.
+    Demo(nodes::DemoArgs),
     /// The simulator node: physics, sensors and ground truth over Zenoh.
-    Sim,
+    Sim(nodes::SimArgs),
     /// The robot node: perception, planning and control over Zenoh.
-    Robot,
-    /// The viewer bridge: everything on Zenoh into Rerun.
-    Viz,
+    Robot(nodes::RobotArgs),
+    /// The viewer bridge: everything on Zenoh into Rerun (live, web, or .rrd).
+    Viz(nodes::VizArgs),
     /// Send a goal to the robot and wait for its acknowledgement.
     Goal(goal::GoalArgs),
     /// One trial in process (simulator and robot in lockstep) and its result.
-    Run,
+    Run(run::RunArgs),
     /// Benchmarks; `--json` prints a machine-readable report.
     Bench(BenchArgs),
 }
@@ -92,13 +95,18 @@ fn main() -> ExitCode {
         )
         .with_writer(std::io::stderr)
         .init();
-    let result = match cli.command.unwrap_or(Command::Demo) {
+    let command = match cli.command {
+        Some(command) => command,
+        None => Command::Demo(<nodes::DemoArgs as Parser>::parse_from(["demo"])),
+    };
+    let result = match command {
+        Command::Demo(args) => nodes::demo(&args, &cli.network),
+        Command::Sim(args) => nodes::sim(&args, &cli.network),
+        Command::Robot(args) => nodes::robot(&args, &cli.network),
+        Command::Viz(args) => nodes::viz(&args, &cli.network),
         Command::Goal(args) => goal::run(&args, &cli.network),
         Command::Bench(args) => bench::run(args.target, args.json),
-        other => Err(anyhow::anyhow!(
-            "`{}` is not implemented yet in this build",
-            format!("{other:?}").to_lowercase()
-        )),
+        Command::Run(args) => run::run(&args),
     };
     match result {
         Ok(code) => code,

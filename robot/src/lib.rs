@@ -12,5 +12,11 @@
 
 pub mod benchmarks;
 pub mod control;
+pub mod controller;
+pub mod estimation;
+pub mod goal;
 pub mod kinematics;
+pub mod messages;
+pub mod node;
 pub mod perception;
+pub mod planning;

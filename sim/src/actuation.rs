@@ -167,11 +167,6 @@ impl Actuation {
     pub(crate) fn applied_nm(&self) -> &[f64] {
         &self.applied_nm
     }
-
-    /// The targets in force, wire order.
-    pub(crate) fn targets(&self) -> &[JointTarget] {
-        &self.targets
-    }
 }
 
 /// Joint angles and rates from the multibody's reduced coordinates, wire order.
@@ -190,10 +185,7 @@ pub(crate) fn read_joints(
             // A revolute joint's free coordinate is its angle about the joint's x axis (the
             // URDF axis): spatial index 3.
             q_rad[i] = link.joint().coords()[3] as f64;
-            qd_radps[i] = velocities
-                .get(link.assembly_id())
-                .copied()
-                .unwrap_or(0.0) as f64;
+            qd_radps[i] = velocities.get(link.assembly_id()).copied().unwrap_or(0.0) as f64;
         }
     }
 }

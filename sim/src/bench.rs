@@ -5,10 +5,10 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::SimError;
 use crate::config::SimConfig;
 use crate::scenario::Scenario;
 use crate::world::{Simulation, StageTimes};
-use crate::SimError;
 
 /// What to benchmark.
 #[derive(Clone, Debug, PartialEq)]

@@ -24,10 +24,13 @@ pub struct RobotConfig {
 pub struct PhysicsConfig {
     /// Physics step, s. Default 0.001.
     pub dt_s: f64,
-    /// Solver iterations per step; rapier runs them as substeps (each re-linearises the
-    /// multibody). Default 4 (1-2 let standing feet creep).
+    /// Solver iterations per step, which rapier runs as substeps: each substep rebuilds and
+    /// factorises the multibody's mass matrix, the largest cost of a step. Default 1 (with
+    /// [`Self::pgs_iterations`] 4): measured against rapier's default of 4 substeps x 1 PGS
+    /// iteration, standing height agreed to 0.03 mm and a 2 s slide down a 20 degree ramp at
+    /// mu 0.1 to 0.04 %, at 2.8x less cost.
     pub solver_iterations: usize,
-    /// Projected Gauss-Seidel iterations inside each substep. Default 1.
+    /// Projected Gauss-Seidel iterations inside each substep. Default 4.
     pub pgs_iterations: usize,
     /// Natural frequency of contacts against the terrain, Hz. Default 240 (feet sink about
     /// 0.2 mm; rapier's 60 Hz lets them sink about 3 mm).
@@ -45,8 +48,8 @@ impl Default for PhysicsConfig {
     fn default() -> Self {
         PhysicsConfig {
             dt_s: 0.001,
-            solver_iterations: 4,
-            pgs_iterations: 1,
+            solver_iterations: 1,
+            pgs_iterations: 4,
             contact_natural_frequency_hz: 240.0,
             contact_damping_ratio: 10.0,
             friction_in_bias_pass: true,
@@ -121,8 +124,16 @@ impl SimConfig {
                 format!("must be in [1, 64], got {}", p.pgs_iterations),
             ));
         }
-        check_positive("physics.contact_natural_frequency_hz", p.contact_natural_frequency_hz, 1.0e5)?;
-        check_positive("physics.contact_damping_ratio", p.contact_damping_ratio, 1.0e3)?;
+        check_positive(
+            "physics.contact_natural_frequency_hz",
+            p.contact_natural_frequency_hz,
+            1.0e5,
+        )?;
+        check_positive(
+            "physics.contact_damping_ratio",
+            p.contact_damping_ratio,
+            1.0e3,
+        )?;
         check_range("physics.gravity_mps2", p.gravity_mps2, 0.0, 100.0)?;
         check_range("control_period_s", self.control_period_s, p.dt_s, 0.1)?;
         let ratio = self.control_period_s / p.dt_s;

@@ -6,7 +6,7 @@
 //! manifold normal and a 2-D friction impulse in the solver's tangent basis (built from the
 //! normal exactly as rapier builds it). A foot is in contact while its normal force exceeds a
 //! threshold; it leaves contact only after staying below it for a release time, so a sliding
-//! foot that chatters keeps its touchdown point. Slip is the horizontal distance from that
+//! foot that chatters keeps its touchdown point. Slip (counted once the spawn has settled) is the horizontal distance from that
 //! touchdown point, 0 in swing; the maximum is kept until the first fall (as the paper's
 //! Table 2 counts it). The robot has fallen when trunk roll or pitch leaves its limits or the
 //! trunk itself carries a contact force; the flag latches.
@@ -31,6 +31,9 @@ pub struct TruthConfig {
     pub pitch_limit_rad: f64,
     /// Fall when the trunk's contact force exceeds this, N. Default 1.
     pub trunk_contact_threshold_n: f64,
+    /// Slip is measured from this sim time on, s: before it the feet settle from the spawn
+    /// drop (a few millimetres while the legs take the load). Default 0.5.
+    pub slip_from_s: f64,
 }
 
 impl Default for TruthConfig {
@@ -41,17 +44,27 @@ impl Default for TruthConfig {
             roll_limit_rad: 0.8,
             pitch_limit_rad: 1.1,
             trunk_contact_threshold_n: 1.0,
+            slip_from_s: 0.5,
         }
     }
 }
 
 impl TruthConfig {
     pub(crate) fn check(&self) -> Result<(), InvalidField> {
-        check_positive("truth.contact_force_threshold_n", self.contact_force_threshold_n, 1.0e4)?;
+        check_positive(
+            "truth.contact_force_threshold_n",
+            self.contact_force_threshold_n,
+            1.0e4,
+        )?;
         check_range("truth.contact_release_s", self.contact_release_s, 0.0, 1.0)?;
         check_positive("truth.roll_limit_rad", self.roll_limit_rad, 3.2)?;
         check_positive("truth.pitch_limit_rad", self.pitch_limit_rad, 3.2)?;
-        check_positive("truth.trunk_contact_threshold_n", self.trunk_contact_threshold_n, 1.0e4)
+        check_positive(
+            "truth.trunk_contact_threshold_n",
+            self.trunk_contact_threshold_n,
+            1.0e4,
+        )?;
+        check_range("truth.slip_from_s", self.slip_from_s, 0.0, 1.0e5)
     }
 }
 
@@ -98,7 +111,11 @@ pub(crate) fn contact_force_on(
     let mut impulse = Vector::ZERO;
     for pair in narrow_phase.contact_pairs_with(collider) {
         // The impulses are the ones applied to collider1; flip them for collider2.
-        let sign: Real = if pair.collider1 == collider { 1.0 } else { -1.0 };
+        let sign: Real = if pair.collider1 == collider {
+            1.0
+        } else {
+            -1.0
+        };
         for manifold in pair.solver_manifolds() {
             let force_dir1 = -manifold.data.normal;
             let tangent1 = force_dir1.orthonormal_vector();
@@ -109,8 +126,8 @@ pub(crate) fn contact_force_on(
                     continue;
                 };
                 let t = point.data.tangent_impulse;
-                impulse += sign
-                    * (force_dir1 * point.data.impulse + tangent1 * t.x + tangent2 * t.y);
+                impulse +=
+                    sign * (force_dir1 * point.data.impulse + tangent1 * t.x + tangent2 * t.y);
             }
         }
     }
@@ -157,7 +174,9 @@ impl GroundTruthTracker {
         truth.header.seq = seq;
         truth.world_from_body = wire_pose(&view.world_from_body);
         truth.twist_in_world = view.twist_in_world;
-        truth.joint_position_rad.copy_from_slice(view.joint_position_rad);
+        truth
+            .joint_position_rad
+            .copy_from_slice(view.joint_position_rad);
         let falling_now = self.fall.is_some();
         for leg in 0..4 {
             let force = contact_force_on(view.narrow_phase, view.foot_colliders[leg], view.dt_s);
@@ -168,8 +187,9 @@ impl GroundTruthTracker {
             // normal impulse is never negative, so |force| over-counts only by friction, and
             // the vertical part is a good enough stand-in on walkable ground.
             let loaded = force.norm() > c.contact_force_threshold_n;
+            let settling = t_s < c.slip_from_s;
             if loaded {
-                if !truth.contacts[leg] {
+                if !truth.contacts[leg] || settling {
                     self.touchdown_xy_m[leg] = [foot[0], foot[1]];
                 }
                 truth.contacts[leg] = true;

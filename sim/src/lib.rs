@@ -14,18 +14,31 @@
 //!
 //! How torques reach the joints and what rapier does with friction: [`actuation`].
 
+/// How commands become clamped joint torques; what rapier does with friction.
 pub mod actuation;
+/// `foothold bench sim`: real-time factor and per-stage times.
 pub mod bench;
+/// [`SimConfig`]: robot file, physics step, rates, sensors, truth, stand pose.
 mod config;
+/// Contacts, contact forces, slip, falls and progress, from the physics.
 pub mod ground_truth;
+/// [`run_trial`]: in-process lockstep until goal, fall or time limit.
 mod lockstep;
+/// Fixed joints merged into their parents before the multibody is built.
 mod lumping;
+/// [`run_node`]: the simulator as a Zenoh node (lockstep or real time).
 pub mod node;
+/// [`RobotModel`]: legs, joints, limits and feet read from any quadruped URDF.
 mod robot_model;
+/// [`Scenario`]: scenario files, builtins, validation.
 mod scenario;
+/// Depth (ray casting), IMU and joint encoders.
 pub mod sensors;
+/// [`StandController`]: joint PD at the configured standing pose.
 mod stand;
+/// Terrains as fixed boxes: flat, stairs, stones, gap, uneven, ramp.
 pub mod terrain;
+/// [`Simulation`]: the rapier world stepped tick by tick.
 mod world;
 
 pub use actuation::CommandError;

@@ -73,7 +73,11 @@ pub fn run_trial(sim: &mut Simulation, controller: &mut dyn Controller) -> Trial
         reached_goal: outcome == TrialOutcome::ReachedGoal,
         fell: outcome == TrialOutcome::Fell,
         time_s,
-        avg_speed_mps: if time_s > 0.0 { sim.progress_m() / time_s } else { 0.0 },
+        avg_speed_mps: if time_s > 0.0 {
+            sim.progress_m() / time_s
+        } else {
+            0.0
+        },
         max_slip_m: truth.max_slip_m,
         distance_to_goal_m: truth.distance_to_goal_m,
         rejected_commands: sim.rejected_commands(),

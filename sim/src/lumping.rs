@@ -29,7 +29,9 @@ fn pose(iso: &Isometry3<f64>) -> Pose {
 }
 
 fn inertia_matrix(i: &Inertia) -> Matrix3<f64> {
-    Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz)
+    Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    )
 }
 
 fn is_empty(link: &urdf_rs::Link) -> bool {
@@ -64,7 +66,11 @@ pub(crate) fn lump_fixed_joints(robot: &Robot) -> Robot {
             parent.visual.push(v);
         }
         let parent_name = parent.name.clone();
-        for other in robot.joints.iter_mut().filter(|o| o.parent.link == child.name) {
+        for other in robot
+            .joints
+            .iter_mut()
+            .filter(|o| o.parent.link == child.name)
+        {
             other.parent.link = parent_name.clone();
             other.origin = pose(&(parent_from_child * isometry(&other.origin)));
         }
@@ -98,7 +104,11 @@ fn drop_empty_welded_root(robot: &mut Robot) {
 }
 
 /// Adds `child`'s mass properties, placed by `parent_from_child`, to `parent`'s.
-fn merge_inertial(parent: &mut urdf_rs::Link, child: &urdf_rs::Link, parent_from_child: &Isometry3<f64>) {
+fn merge_inertial(
+    parent: &mut urdf_rs::Link,
+    child: &urdf_rs::Link,
+    parent_from_child: &Isometry3<f64>,
+) {
     let m_p = parent.inertial.mass.value;
     let m_c = child.inertial.mass.value;
     let m = m_p + m_c;
@@ -116,7 +126,8 @@ fn merge_inertial(parent: &mut urdf_rs::Link, child: &urdf_rs::Link, parent_from
         let r = rotation.to_rotation_matrix();
         r.matrix() * inertia_matrix(i) * r.matrix().transpose()
     };
-    let shift = |mass: f64, d: Vector3<f64>| (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * mass;
+    let shift =
+        |mass: f64, d: Vector3<f64>| (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * mass;
     let inertia = rotated(&parent_from_pcom.rotation, &parent.inertial.inertia)
         + shift(m_p, c_p - com)
         + rotated(&parent_from_ccom.rotation, &child.inertial.inertia)
@@ -150,7 +161,12 @@ mod tests {
         let mass = |r: &Robot| r.links.iter().map(|l| l.inertial.mass.value).sum::<f64>();
         assert!((mass(&robot) - mass(&lumped)).abs() < 1e-12);
         assert_eq!(lumped.links.len(), 13);
-        assert!(lumped.joints.iter().all(|j| j.joint_type == JointType::Revolute));
+        assert!(
+            lumped
+                .joints
+                .iter()
+                .all(|j| j.joint_type == JointType::Revolute)
+        );
         assert_eq!(lumped.links[0].name, "trunk");
     }
 

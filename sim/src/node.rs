@@ -50,6 +50,10 @@ pub struct NodeConfig {
     pub truth_rate_hz: f64,
     /// Stop after this much sim time, s. Default `None` (until `stop` is set).
     pub duration_s: Option<f64>,
+    /// Before the first tick, wait up to this long for a subscriber to `sensors/joints` (a
+    /// robot or a viewer), so the first readings are not published into the void, s.
+    /// Default 2.
+    pub start_wait_s: f64,
 }
 
 impl Default for NodeConfig {
@@ -62,6 +66,7 @@ impl Default for NodeConfig {
             },
             truth_rate_hz: 50.0,
             duration_s: None,
+            start_wait_s: 2.0,
         }
     }
 }
@@ -142,6 +147,15 @@ pub fn run_node(
         prefix = keys.prefix(),
         "sim node up"
     );
+    if !endpoint
+        .joints
+        .wait_for_subscriber(Duration::from_secs_f64(config.start_wait_s.max(0.0)))
+    {
+        tracing::info!(
+            "no subscriber on {} yet; starting anyway",
+            endpoint.joints.key()
+        );
+    }
     let mut report = NodeReport::default();
     let mut stand = sim.stand_controller();
     let mut robot_seen = false;

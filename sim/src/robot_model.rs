@@ -64,8 +64,11 @@ pub enum JointRole {
 }
 
 impl JointRole {
-    const IN_CHAIN_ORDER: [JointRole; 3] =
-        [JointRole::HipAbduction, JointRole::HipFlexion, JointRole::Knee];
+    const IN_CHAIN_ORDER: [JointRole; 3] = [
+        JointRole::HipAbduction,
+        JointRole::HipFlexion,
+        JointRole::Knee,
+    ];
 }
 
 /// One actuated joint.
@@ -366,11 +369,19 @@ impl<'a> Analysis<'a> {
         let mut children = vec![Vec::new(); urdf.links.len()];
         let mut parent_joint = vec![None; urdf.links.len()];
         for (j, joint) in urdf.joints.iter().enumerate() {
-            let parent = *link_by_name.get(joint.parent.link.as_str()).ok_or_else(|| {
-                format!("joint {} names an unknown parent link {}", joint.name, joint.parent.link)
-            })?;
+            let parent = *link_by_name
+                .get(joint.parent.link.as_str())
+                .ok_or_else(|| {
+                    format!(
+                        "joint {} names an unknown parent link {}",
+                        joint.name, joint.parent.link
+                    )
+                })?;
             let child = *link_by_name.get(joint.child.link.as_str()).ok_or_else(|| {
-                format!("joint {} names an unknown child link {}", joint.name, joint.child.link)
+                format!(
+                    "joint {} names an unknown child link {}",
+                    joint.name, joint.child.link
+                )
             })?;
             children[parent].push(j);
             parent_joint[child] = Some(j);
@@ -417,12 +428,7 @@ impl<'a> Analysis<'a> {
             .collect()
     }
 
-    fn into_model(
-        self,
-        urdf: Robot,
-        origin: &str,
-        mesh_dir: &Path,
-    ) -> Result<RobotModel, String> {
+    fn into_model(self, urdf: Robot, origin: &str, mesh_dir: &Path) -> Result<RobotModel, String> {
         let roots: Vec<usize> = (0..self.urdf.links.len())
             .filter(|&l| self.parent_joint[l].is_none())
             .collect();
@@ -467,7 +473,9 @@ impl<'a> Analysis<'a> {
             }
             feet.push(foot);
         }
-        let feet: [Foot; 4] = feet.try_into().map_err(|_| "expected four feet".to_owned())?;
+        let feet: [Foot; 4] = feet
+            .try_into()
+            .map_err(|_| "expected four feet".to_owned())?;
         let mass_kg = self.urdf.links.iter().map(|l| l.inertial.mass.value).sum();
         Ok(RobotModel {
             name: self.urdf.name.clone(),
@@ -507,7 +515,10 @@ impl<'a> Analysis<'a> {
             }
         }
         if chain.len() != 3 {
-            let names: Vec<&str> = chain.iter().map(|&j| self.urdf.joints[j].name.as_str()).collect();
+            let names: Vec<&str> = chain
+                .iter()
+                .map(|&j| self.urdf.joints[j].name.as_str())
+                .collect();
             return Err(format!(
                 "leg {leg} has {} revolute joints ({}); need 3 (hip ab/ad, hip flexion, knee)",
                 chain.len(),
@@ -521,15 +532,18 @@ impl<'a> Analysis<'a> {
             .into_iter()
             .rev()
             .find_map(|(l, _)| {
-                self.urdf.links[l].collision.iter().find_map(|c| match c.geometry {
-                    Geometry::Sphere { radius } => Some(Foot {
-                        link_name: self.urdf.links[l].name.clone(),
-                        radius_m: radius,
-                        center_in_link_m: c.origin.xyz.0,
-                        urdf_link: l,
-                    }),
-                    _ => None,
-                })
+                self.urdf.links[l]
+                    .collision
+                    .iter()
+                    .find_map(|c| match c.geometry {
+                        Geometry::Sphere { radius } => Some(Foot {
+                            link_name: self.urdf.links[l].name.clone(),
+                            radius_m: radius,
+                            center_in_link_m: c.origin.xyz.0,
+                            urdf_link: l,
+                        }),
+                        _ => None,
+                    })
             })
             .ok_or_else(|| {
                 format!(
@@ -598,8 +612,21 @@ mod tests {
         ))
         .unwrap();
         // The A1 calls its legs FR, FL, RR, RL; wire order is LF, RF, LB, RB.
-        let hips: Vec<&str> = model.joints.iter().step_by(3).map(|j| j.name.as_str()).collect();
-        assert_eq!(hips, ["FL_hip_joint", "FR_hip_joint", "RL_hip_joint", "RR_hip_joint"]);
+        let hips: Vec<&str> = model
+            .joints
+            .iter()
+            .step_by(3)
+            .map(|j| j.name.as_str())
+            .collect();
+        assert_eq!(
+            hips,
+            [
+                "FL_hip_joint",
+                "FR_hip_joint",
+                "RL_hip_joint",
+                "RR_hip_joint"
+            ]
+        );
         assert_eq!(model.joints[2].name, "FL_calf_joint");
         assert_eq!(model.feet[3].link_name, "RR_calf");
         assert_eq!(model.trunk_link_name, "trunk");

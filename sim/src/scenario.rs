@@ -79,7 +79,10 @@ impl InvalidField {
 /// Checks `value` is finite and within `[min, max]`.
 pub(crate) fn check_range(field: &str, value: f64, min: f64, max: f64) -> Result<(), InvalidField> {
     if !value.is_finite() {
-        return Err(InvalidField::new(field, format!("must be finite, got {value}")));
+        return Err(InvalidField::new(
+            field,
+            format!("must be finite, got {value}"),
+        ));
     }
     if value < min || value > max {
         return Err(InvalidField::new(
@@ -181,11 +184,13 @@ impl Scenario {
             origin: origin.to_owned(),
             message: err.to_string(),
         })?;
-        scenario.validate().map_err(|invalid| ScenarioError::Invalid {
-            origin: origin.to_owned(),
-            field: invalid.field,
-            reason: invalid.reason,
-        })?;
+        scenario
+            .validate()
+            .map_err(|invalid| ScenarioError::Invalid {
+                origin: origin.to_owned(),
+                field: invalid.field,
+                reason: invalid.reason,
+            })?;
         Ok(scenario)
     }
 
@@ -201,13 +206,12 @@ impl Scenario {
 
     /// A shipped scenario by name: `flat`, `stairs-1`, `stairs-2`, `stones`, `gap`, `uneven`.
     pub fn builtin(name: &str) -> Result<Scenario, ScenarioError> {
-        let (_, text) = BUILTIN
-            .iter()
-            .find(|(n, _)| *n == name)
-            .ok_or_else(|| ScenarioError::UnknownBuiltin {
+        let (_, text) = BUILTIN.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+            ScenarioError::UnknownBuiltin {
                 name: name.to_owned(),
                 known: Scenario::builtin_names().join(", "),
-            })?;
+            }
+        })?;
         Scenario::from_toml_str(text, &format!("builtin {name}"))
     }
 
@@ -246,7 +250,12 @@ impl Scenario {
         check_range("start.y_m", self.start.y_m, -1.0e3, 1.0e3)?;
         check_range("start.yaw_rad", self.start.yaw_rad, -10.0, 10.0)?;
         check_range("start.pitch_rad", self.start.pitch_rad, -1.0, 1.0)?;
-        check_range("start.foot_clearance_m", self.start.foot_clearance_m, 0.0, 0.5)?;
+        check_range(
+            "start.foot_clearance_m",
+            self.start.foot_clearance_m,
+            0.0,
+            0.5,
+        )?;
         check_range("goal.x_m", self.goal.x_m, -1.0e3, 1.0e3)?;
         check_range("goal.y_m", self.goal.y_m, -1.0e3, 1.0e3)?;
         check_positive("goal.tolerance_m", self.goal.tolerance_m, 100.0)?;

@@ -236,8 +236,18 @@ impl TerrainSpec {
                 check_positive("terrain.stone_size_m", *stone_size_m, 10.0)?;
                 check_range("terrain.gap_m", *gap_m, 0.0, 10.0)?;
                 check_positive("terrain.pit_depth_m", *pit_depth_m, 100.0)?;
-                check_range("terrain.height_jitter_m", *height_jitter_m, 0.0, 0.5 * pit_depth_m)?;
-                check_range("terrain.offset_jitter_m", *offset_jitter_m, 0.0, 0.5 * gap_m)?;
+                check_range(
+                    "terrain.height_jitter_m",
+                    *height_jitter_m,
+                    0.0,
+                    0.5 * pit_depth_m,
+                )?;
+                check_range(
+                    "terrain.offset_jitter_m",
+                    *offset_jitter_m,
+                    0.0,
+                    0.5 * gap_m,
+                )?;
                 check_positive("terrain.landing_m", *landing_m, 1.0e3)?;
                 if stone_size_m + gap_m > *length_m {
                     return Err(InvalidField::new(
@@ -313,12 +323,20 @@ impl TerrainSpec {
             } => {
                 let hy = 0.5 * width_m.max(4.0);
                 let end_x = start_x_m + steps as f64 * tread_m + landing_m;
-                out.push(TerrainBox::spanning([start_x_m - RUN_UP_M, end_x], [-hy, hy], slab));
+                out.push(TerrainBox::spanning(
+                    [start_x_m - RUN_UP_M, end_x],
+                    [-hy, hy],
+                    slab,
+                ));
                 let sy = [-0.5 * width_m, 0.5 * width_m];
                 for i in 1..=steps {
                     let x0 = start_x_m + (i - 1) as f64 * tread_m;
                     let x1 = if i == steps { end_x } else { x0 + tread_m };
-                    out.push(TerrainBox::spanning([x0, x1], sy, [0.0, i as f64 * riser_m]));
+                    out.push(TerrainBox::spanning(
+                        [x0, x1],
+                        sy,
+                        [0.0, i as f64 * riser_m],
+                    ));
                 }
             }
             TerrainSpec::Stones {
@@ -334,16 +352,24 @@ impl TerrainSpec {
             } => {
                 let hy = 0.5 * width_m.max(2.0);
                 let end_x = start_x_m + length_m;
-                out.push(TerrainBox::spanning([start_x_m - RUN_UP_M, start_x_m], [-hy, hy], slab));
-                out.push(TerrainBox::spanning([end_x, end_x + landing_m], [-hy, hy], slab));
+                out.push(TerrainBox::spanning(
+                    [start_x_m - RUN_UP_M, start_x_m],
+                    [-hy, hy],
+                    slab,
+                ));
+                out.push(TerrainBox::spanning(
+                    [end_x, end_x + landing_m],
+                    [-hy, hy],
+                    slab,
+                ));
                 let floor = [-pit_depth_m - SLAB_M, -pit_depth_m];
                 out.push(TerrainBox::spanning([start_x_m, end_x], [-hy, hy], floor));
                 let pitch = stone_size_m + gap_m;
                 let cols = ((length_m - gap_m) / pitch).floor().max(1.0) as usize;
                 let rows = ((width_m + gap_m) / pitch).floor().max(1.0) as usize;
                 // Centre the grid in the field; the first stone starts one gap after the edge.
-                let x_first = start_x_m + 0.5 * (length_m - cols as f64 * pitch + gap_m)
-                    + 0.5 * stone_size_m;
+                let x_first =
+                    start_x_m + 0.5 * (length_m - cols as f64 * pitch + gap_m) + 0.5 * stone_size_m;
                 let y_first = -0.5 * (rows as f64 - 1.0) * pitch;
                 let half = 0.5 * stone_size_m;
                 for c in 0..cols {
@@ -370,8 +396,16 @@ impl TerrainSpec {
             } => {
                 let hy = 0.5 * width_m;
                 let far = gap_x_m + gap_width_m;
-                out.push(TerrainBox::spanning([gap_x_m - RUN_UP_M, gap_x_m], [-hy, hy], slab));
-                out.push(TerrainBox::spanning([far, far + landing_m], [-hy, hy], slab));
+                out.push(TerrainBox::spanning(
+                    [gap_x_m - RUN_UP_M, gap_x_m],
+                    [-hy, hy],
+                    slab,
+                ));
+                out.push(TerrainBox::spanning(
+                    [far, far + landing_m],
+                    [-hy, hy],
+                    slab,
+                ));
                 let floor = [-depth_m - SLAB_M, -depth_m];
                 out.push(TerrainBox::spanning([gap_x_m, far], [-hy, hy], floor));
             }
@@ -432,6 +466,8 @@ impl TerrainSpec {
 pub struct Terrain {
     boxes: Vec<TerrainBox>,
     body: RigidBodyHandle,
+    /// Above every box, m (where height queries start: close, for f32 precision).
+    top_m: f64,
 }
 
 impl Terrain {
@@ -461,7 +497,15 @@ impl Terrain {
                 .build();
             colliders.insert_with_parent(collider, body, bodies);
         }
-        Terrain { boxes, body }
+        let top_m = boxes
+            .iter()
+            .map(|b| {
+                let h = b.half_extents_m;
+                b.center_m[2] + (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt()
+            })
+            .fold(0.0, f64::max)
+            + 1.0;
+        Terrain { boxes, body, top_m }
     }
 
     /// The boxes.
@@ -477,15 +521,18 @@ impl Terrain {
     /// Height of the highest terrain surface under `(x, y)`, m, or `None` over a void.
     /// Exact (a vertical ray against every box); meant for spawning, not for the sim loop.
     pub fn height_at(&self, x_m: f64, y_m: f64) -> Option<f64> {
-        const TOP_M: f64 = 1.0e3;
+        let top = self.top_m;
         let ray = Ray::new(
-            Vector::new(x_m as Real, y_m as Real, TOP_M as Real),
+            Vector::new(x_m as Real, y_m as Real, top as Real),
             Vector::new(0.0, 0.0, -1.0),
         );
         self.boxes
             .iter()
-            .filter_map(|b| b.cuboid().cast_ray(&b.world_from_box(), &ray, 2.0 * TOP_M as Real, true))
-            .map(|toi| TOP_M - toi as f64)
+            .filter_map(|b| {
+                b.cuboid()
+                    .cast_ray(&b.world_from_box(), &ray, (top + 1.0e3) as Real, true)
+            })
+            .map(|toi| top - toi as f64)
             .reduce(f64::max)
     }
 }

@@ -10,14 +10,15 @@
 use std::time::{Duration, Instant};
 
 use foothold_protocol::{
-    ControlInput, Controller, GroundTruth, ImuSample, JointCommand, JointState, PointCloud,
-    Stamp, Twist,
+    ControlInput, Controller, GroundTruth, ImuSample, JointCommand, JointState, PointCloud, Stamp,
+    Twist,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
 
+use crate::SimError;
 use crate::actuation::{Actuation, CommandError, read_joints};
 use crate::config::SimConfig;
 use crate::ground_truth::{FallReason, GroundTruthTracker, PhysicsView};
@@ -26,7 +27,6 @@ use crate::scenario::Scenario;
 use crate::sensors::{DepthSensor, Encoders, Imu, TrunkMotion, terrain_only_filter};
 use crate::stand::StandController;
 use crate::terrain::Terrain;
-use crate::SimError;
 
 /// Stream of the seeded generator used for sensor noise.
 const SENSOR_RNG_STREAM: u64 = 2;
@@ -186,14 +186,17 @@ impl Simulation {
         let ndofs = mb.ndofs();
         mb.damping_mut().fill(0.0);
         mb.frictions_mut().fill(0.0);
-        let mut displacement = vec![0.0 as Real; ndofs];
+        let mut displacement: Vec<Real> = vec![0.0; ndofs];
         for (joint, bodies) in self.model.joints.iter().zip(&self.robot.joints) {
             let dof = mb
                 .link(bodies.link_id)
                 .map(|l| l.assembly_id())
                 .filter(|&d| d < ndofs)
                 .ok_or_else(|| {
-                    robot_error(&origin, &format!("joint {} has no degree of freedom", joint.name))
+                    robot_error(
+                        &origin,
+                        &format!("joint {} has no degree of freedom", joint.name),
+                    )
                 })?;
             mb.damping_mut()[dof] = joint.damping_nms_per_rad as Real;
             mb.frictions_mut()[dof] = joint.friction_nm as Real;
@@ -210,12 +213,16 @@ impl Simulation {
         let feet = self.foot_centers_in_world_m();
         let mut lowest_clearance = f64::INFINITY;
         for (leg, foot) in feet.iter().enumerate() {
-            let ground = self.terrain.height_at(foot[0], foot[1]).ok_or_else(|| {
-                SimError::Config {
-                    field: "scenario.start".to_owned(),
-                    reason: format!("no terrain under foot {leg} at ({:.2}, {:.2})", foot[0], foot[1]),
-                }
-            })?;
+            let ground =
+                self.terrain
+                    .height_at(foot[0], foot[1])
+                    .ok_or_else(|| SimError::Config {
+                        field: "scenario.start".to_owned(),
+                        reason: format!(
+                            "no terrain under foot {leg} at ({:.2}, {:.2})",
+                            foot[0], foot[1]
+                        ),
+                    })?;
             let clearance = foot[2] - self.model.feet[leg].radius_m - ground;
             lowest_clearance = lowest_clearance.min(clearance);
         }
@@ -341,7 +348,8 @@ impl Simulation {
                 &self.world.colliders,
                 terrain_only_filter(),
             );
-            self.depth.scan(stamp, self.scans, &world_from_body, &queries, &mut self.rng);
+            self.depth
+                .scan(stamp, self.scans, &world_from_body, &queries, &mut self.rng);
             self.scans += 1;
             self.times.scans += 1;
             self.cloud_fresh = true;

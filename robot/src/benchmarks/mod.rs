@@ -1,3 +1,4 @@
 //! Benchmarks behind `foothold bench ...`: each returns a serialisable report.
 
+pub mod mpc;
 pub mod perception;

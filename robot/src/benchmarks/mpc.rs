@@ -76,8 +76,7 @@ pub fn run(iterations: usize) -> MpcBenchReport {
         Ok(model) => {
             let q = model.nominal_q();
             let composite = model.composite_inertia(&q);
-            let feet =
-                Leg::ALL.map(|l| model.leg(l).foot_in_body(&q[l.index()]) - composite.com_m);
+            let feet = Leg::ALL.map(|l| model.leg(l).foot_in_body(&q[l.index()]) - composite.com_m);
             (
                 model.name().to_owned(),
                 SrbBody::from_inertia(&composite),

@@ -60,6 +60,8 @@ pub struct StageMedians {
     pub binning: f64,
     /// 3x3 median filter.
     pub median: f64,
+    /// Top-surface heights.
+    pub surface: f64,
     /// PCA normals.
     pub normals: f64,
     /// BFS planar regions.
@@ -167,7 +169,7 @@ fn run_case(
     }
     let n = bench.iterations.max(1);
     let mut total_ms = Vec::with_capacity(n);
-    let mut stage_ms: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(n));
+    let mut stage_ms: [Vec<f64>; 7] = std::array::from_fn(|_| Vec::with_capacity(n));
     let mut regions = 0;
     for _ in 0..n {
         let start = Instant::now();
@@ -176,24 +178,36 @@ fn run_case(
         let StageTimings {
             binning,
             median,
+            surface,
             normals,
             segmentation,
             erosion,
             stairs,
             ..
         } = out.stats.timings;
-        for (v, d) in
-            stage_ms
-                .iter_mut()
-                .zip([binning, median, normals, segmentation, erosion, stairs])
-        {
+        for (v, d) in stage_ms.iter_mut().zip([
+            binning,
+            median,
+            surface,
+            normals,
+            segmentation,
+            erosion,
+            stairs,
+        ]) {
             v.push(d.as_secs_f64() * 1e3);
         }
         regions = out.regions.len();
     }
     total_ms.sort_by(f64::total_cmp);
-    let [binning, median, normals, segmentation, erosion, stairs] =
-        stage_ms.map(|mut v| median_of(&mut v));
+    let [
+        binning,
+        median,
+        surface,
+        normals,
+        segmentation,
+        erosion,
+        stairs,
+    ] = stage_ms.map(|mut v| median_of(&mut v));
     let median_ms = quantile(&total_ms, 0.5);
     let geometry = perception.geometry();
     Ok(PerceptionCaseReport {
@@ -211,6 +225,7 @@ fn run_case(
         stages: StageMedians {
             binning,
             median,
+            surface,
             normals,
             segmentation,
             erosion,
@@ -260,6 +275,16 @@ mod tests {
         assert!(report.paper.median_ms > 0.0 && report.paper.p99_ms >= report.paper.median_ms);
         let json = serde_json::to_value(&report).expect("plain data serialises");
         assert!(json["large"]["stages"]["normals"].is_number());
+    }
+
+    /// The full benchmark, until `foothold bench perception` calls [`run`]:
+    /// `cargo test --release -p foothold-robot --lib benchmarks::perception -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "timing run, not a test"]
+    fn full_run_prints_the_report() {
+        let report = run(&PerceptionBenchConfig::default()).expect("benchmark input is valid");
+        let json = serde_json::to_string_pretty(&report).expect("plain data serialises");
+        println!("{json}");
     }
 
     #[test]

@@ -27,7 +27,7 @@ use super::fallback::StaticBalance;
 use super::mpc_config::{MpcConfig, MpcError};
 use super::mpc_problem::{QpLayout, SWING_RELAXATION_N, StampedMatrix};
 use super::srb_model::{
-    DiscreteSrb, GRAVITY, RPY, STATE_DIM, SrbBody, SrbState, StateVector, world_inertia_inverse,
+    GRAVITY, RPY, STATE_DIM, SrbBody, SrbState, StateVector, StepRows, world_inertia_inverse,
 };
 
 /// One MPC request.
@@ -108,7 +108,7 @@ pub struct Mpc {
     a_values: Vec<f64>,
     b: Vec<f64>,
     q: Vec<f64>,
-    models: Vec<DiscreteSrb>,
+    models: Vec<StepRows>,
     fallback: StaticBalance,
     /// Diagonal of `Q` for one state, `[rpy, p, w, v, g]`.
     state_weights: [f64; STATE_DIM],
@@ -132,8 +132,8 @@ impl Mpc {
         state_weights[9..12].copy_from_slice(&w.linear_velocity);
 
         // Build-time data only sets the sparsity and clarabel's equilibration: representative
-        // values (a yawed model, feet at a typical stance, every selector at 1) so that no row is
-        // scaled from all zeros.
+        // values (a yawed model, feet at a typical stance, every leg in stance) so that no row or
+        // column is scaled from all zeros.
         let build_yaw = 0.3;
         let build_feet = [
             Vector3::new(0.2, 0.15, -0.35),
@@ -146,10 +146,10 @@ impl Mpc {
                 mass_kg: body.mass_kg,
             },
         )?;
-        let model = DiscreteSrb::new(body.mass_kg, &inverse, build_yaw, &build_feet, config.dt_s);
+        let model = StepRows::new(body.mass_kg, &inverse, build_yaw, &build_feet, config.dt_s);
         let models = vec![model; layout.n];
-        let all_swing = vec![[false; 4]; layout.n];
-        let stamped = StampedMatrix::build(&layout, &models, &all_swing, 0.5);
+        let all_stance = vec![[true; 4]; layout.n];
+        let stamped = StampedMatrix::build(&layout, &models, &all_stance, 0.5);
 
         let n_vars = layout.variables();
         let mut p_diagonal = vec![0.0; n_vars];
@@ -361,7 +361,7 @@ impl Mpc {
             // Validated SPD in `new`, so the inverse exists; identity is a never-taken guard.
             let inverse = world_inertia_inverse(&self.body.inertia_in_body_kgm2, yaw)
                 .unwrap_or_else(nalgebra::Matrix3::identity);
-            self.models[k] = DiscreteSrb::new(self.body.mass_kg, &inverse, yaw, &feet, dt);
+            self.models[k] = StepRows::new(self.body.mass_kg, &inverse, yaw, &feet, dt);
         }
         self.stamped.refill(
             &mut self.a_values,
@@ -371,10 +371,11 @@ impl Mpc {
             input.mu,
         );
 
-        // b: x_0 enters the first dynamics rows; bounds and cones by contact.
+        // b: x_0 enters the first dynamics rows (`e x_1 - g u_0 = f x_0`); bounds and cones by
+        // contact.
         self.b.fill(0.0);
         let x0 = input.state.to_vector(g);
-        let first = self.models[0].a * x0;
+        let first = self.models[0].f * x0;
         for i in 0..STATE_DIM {
             self.b[self.layout.dynamics_row(0, i)] = first[i];
         }

@@ -3,27 +3,31 @@
 //!
 //! Variables `z = [x_1 .. x_N, u_0 .. u_{N-1}]` (13 N + 12 N). Clarabel form: `A z + s = b`,
 //! `s` in the cones, minimise `z^T P z / 2 + q^T z`. Rows, per step `k` of the horizon:
-//! - zero cone, dynamics (13): `x_{k+1} - Ad_k x_k - Bd_k u_k = 0` (`b = Ad_0 x_0` at `k = 0`);
-//! - zero cone, swing selectors (12): `c f_leg = 0`, `c = 1` for a swing leg and an explicitly
-//!   stored `0` for a stance leg, so the sparsity is the same for every contact schedule and the
-//!   solver can be updated in place instead of rebuilt;
-//! - non-negative cone (8): `fz - fz_min >= 0`, `fz_max - fz >= 0` for stance; relaxed to
-//!   `fz >= -1 N`, `fz <= 1 N` for swing so `f = 0` stays strictly inside;
+//! - zero cone, dynamics (13): `e x_{k+1} - f x_k - g_k u_k = 0` (`b = f x_0` at `k = 0`), the
+//!   exact discretisation in its sparse form ([`StepRows`]);
+//! - non-negative cone (8): `fz - fz_min >= 0`, `fz_max - fz >= 0` for stance;
 //! - second-order cones (4 x 3): `(mu fz + s_leg, fx, fy)` with `s_leg = 0` in stance, the exact
-//!   Coulomb cone `||(fx, fy)|| <= mu fz`; `s_leg = 1 N` in swing (relaxed as above).
+//!   Coulomb cone `||(fx, fy)|| <= mu fz`.
+//!
+//! Contact changes keep the sparsity, so the solver is updated in place instead of rebuilt
+//! (about 0.3 ms saved per tick): a swing leg's columns of `g_k` are explicitly stored zeros, so
+//! its force does not act on the body (the same as a zero force in the model), and its bounds and
+//! cone are relaxed through `b` only (`fz >= -1 N`, `fz <= 1 N`, `s_leg = 1 N`). The force weight
+//! `R` then drives that decoupled force to 0, strictly inside the relaxed set (an interior-point
+//! method needs an interior); the MPC reports swing forces as exactly 0. This replaces the
+//! selector-row trick of `clarabel-mpc.md` (12 N more equality rows) with no extra rows.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 
-use super::srb_model::{DiscreteSrb, INPUT_DIM, STATE_DIM, a_pattern, b_pattern};
+use super::srb_model::{INPUT_DIM, STATE_DIM, StepRows, e_pattern, f_pattern, g_pattern};
 
-/// How far swing-leg bounds and cones are relaxed, N: with the force held at 0 by the selector
-/// rows, this keeps it strictly inside them (interior-point methods need an interior).
+/// How far swing-leg bounds and cones are relaxed, N: the decoupled swing force settles at 0,
+/// strictly inside them (interior-point methods need an interior).
 pub(crate) const SWING_RELAXATION_N: f64 = 1.0;
 
 /// Rows per step in each block.
 const DYNAMICS_ROWS: usize = STATE_DIM;
-const SELECTOR_ROWS: usize = INPUT_DIM;
 const BOUND_ROWS: usize = 8;
 const CONE_ROWS: usize = 12;
 
@@ -39,7 +43,7 @@ impl QpLayout {
     }
 
     pub(crate) fn rows(&self) -> usize {
-        (DYNAMICS_ROWS + SELECTOR_ROWS + BOUND_ROWS + CONE_ROWS) * self.n
+        (DYNAMICS_ROWS + BOUND_ROWS + CONE_ROWS) * self.n
     }
 
     /// State `i` of `x_k`, `k` in `1..=n`.
@@ -56,12 +60,8 @@ impl QpLayout {
         DYNAMICS_ROWS * k + i
     }
 
-    fn selector_row(&self, k: usize, j: usize) -> usize {
-        DYNAMICS_ROWS * self.n + SELECTOR_ROWS * k + j
-    }
-
     fn bounds_start(&self) -> usize {
-        (DYNAMICS_ROWS + SELECTOR_ROWS) * self.n
+        DYNAMICS_ROWS * self.n
     }
 
     /// Lower (`upper = false`) or upper normal-force bound row of a leg.
@@ -81,7 +81,7 @@ impl QpLayout {
     /// The cones, in row order.
     pub(crate) fn cones(&self) -> Vec<SupportedConeT<f64>> {
         let mut cones = vec![
-            SupportedConeT::ZeroConeT((DYNAMICS_ROWS + SELECTOR_ROWS) * self.n),
+            SupportedConeT::ZeroConeT(DYNAMICS_ROWS * self.n),
             SupportedConeT::NonnegativeConeT(BOUND_ROWS * self.n),
         ];
         cones.extend((0..4 * self.n).map(|_| SupportedConeT::SecondOrderConeT(3)));
@@ -94,29 +94,34 @@ impl QpLayout {
 /// changes. `models[k]` is step `k`'s discrete model, `stance[k]` its contact flags.
 pub(crate) fn stamp_constraints(
     layout: &QpLayout,
-    models: &[DiscreteSrb],
+    models: &[StepRows],
     stance: &[[bool; 4]],
     mu: f64,
     emit: &mut impl FnMut(usize, usize, f64),
 ) {
     for (k, (model, contacts)) in models.iter().zip(stance.iter()).enumerate() {
-        for i in 0..STATE_DIM {
-            emit(layout.dynamics_row(k, i), layout.x(k + 1, i), 1.0);
+        for (r, c) in e_pattern() {
+            emit(
+                layout.dynamics_row(k, r),
+                layout.x(k + 1, c),
+                model.e[(r, c)],
+            );
         }
         if k >= 1 {
-            for (r, c) in a_pattern() {
-                emit(layout.dynamics_row(k, r), layout.x(k, c), -model.a[(r, c)]);
+            for (r, c) in f_pattern() {
+                emit(layout.dynamics_row(k, r), layout.x(k, c), -model.f[(r, c)]);
             }
         }
-        for (r, c) in b_pattern() {
-            emit(layout.dynamics_row(k, r), layout.u(k, c), -model.b[(r, c)]);
+        for (r, c) in g_pattern() {
+            // A swing leg's columns are stored zeros: its force does not act on the body.
+            let on = if contacts[c / 3] { 1.0 } else { 0.0 };
+            emit(
+                layout.dynamics_row(k, r),
+                layout.u(k, c),
+                -on * model.g[(r, c)],
+            );
         }
-        for (leg, &in_stance) in contacts.iter().enumerate() {
-            let selector = if in_stance { 0.0 } else { 1.0 };
-            for axis in 0..3 {
-                let j = 3 * leg + axis;
-                emit(layout.selector_row(k, j), layout.u(k, j), selector);
-            }
+        for leg in 0..4 {
             let fx = layout.u(k, 3 * leg);
             let fy = fx + 1;
             let fz = fx + 2;
@@ -140,7 +145,7 @@ impl StampedMatrix {
     /// Build the CSC matrix (keeping explicit zeros) from one stamping pass.
     pub(crate) fn build(
         layout: &QpLayout,
-        models: &[DiscreteSrb],
+        models: &[StepRows],
         stance: &[[bool; 4]],
         mu: f64,
     ) -> StampedMatrix {
@@ -177,7 +182,7 @@ impl StampedMatrix {
         &self,
         values: &mut [f64],
         layout: &QpLayout,
-        models: &[DiscreteSrb],
+        models: &[StepRows],
         stance: &[[bool; 4]],
         mu: f64,
     ) {
@@ -200,8 +205,8 @@ mod tests {
         let layout = QpLayout { n: 3 };
         let feet = [Vector3::new(0.2, 0.15, -0.35); 4];
         let inv = Matrix3::identity();
-        let models: Vec<DiscreteSrb> = (0..3)
-            .map(|k| DiscreteSrb::new(18.0, &inv, 0.2 * k as f64, &feet, 0.03))
+        let models: Vec<StepRows> = (0..3)
+            .map(|k| StepRows::new(18.0, &inv, 0.2 * k as f64, &feet, 0.03))
             .collect();
         let stance = [[true, false, true, true]; 3];
         let stamped = StampedMatrix::build(&layout, &models, &stance, 0.4);

@@ -338,3 +338,41 @@ fn bad_settings_and_malformed_requests_are_errors() {
     // The solver still works after rejected requests.
     assert_eq!(mpc.solve(&input).unwrap().status, MpcStatus::Solved);
 }
+
+#[test]
+fn first_predicted_step_follows_the_exact_model_with_swing_forces_removed() {
+    let config = MpcConfig::default();
+    let mut mpc = mpc(config);
+    let s = setup();
+    let shift = Vector3::new(-0.04, -0.04, 0.0);
+    let feet = s.feet.map(|f| f - shift);
+    let state = SrbState {
+        angular_velocity_in_world_radps: Vector3::new(0.1, -0.2, 0.05),
+        com_velocity_in_world_mps: Vector3::new(0.05, 0.0, -0.02),
+        ..SrbState::at_rest(Vector3::new(0.0, 0.0, 0.36) + shift, 0.4)
+    };
+    let rotation = nalgebra::Rotation3::from_euler_angles(0.0, 0.0, 0.4);
+    let feet = feet.map(|f| rotation * f);
+    let reference = vec![SrbState::at_rest(state.com_in_world_m, 0.4); config.horizon];
+    let schedule = vec![[false, true, true, true]; config.horizon];
+    let out = mpc
+        .solve(&MpcInput {
+            state: &state,
+            reference: &reference,
+            foot_from_com_in_world_m: feet,
+            contact_schedule: &schedule,
+            mu: MU,
+        })
+        .unwrap();
+    assert_eq!(out.status, MpcStatus::Solved);
+    let inverse = world_inertia_inverse(&s.body.inertia_in_body_kgm2, 0.4).unwrap();
+    let model = DiscreteSrb::new(s.body.mass_kg, &inverse, 0.4, &feet, config.dt_s);
+    let u = nalgebra::SVector::<f64, INPUT_DIM>::from_iterator(
+        out.forces_in_world_n.iter().flat_map(|f| f.iter().copied()),
+    );
+    let expected = SrbState::from_vector(&model.step(&state.to_vector(9.81), &u));
+    let predicted = mpc.predicted_state(1).unwrap();
+    // Equality residuals are ~1e-8 of forces of ~60 N acting over 0.03 s.
+    let d = predicted.to_vector(0.0) - expected.to_vector(0.0);
+    assert!(d.norm() < 1e-6, "{d:?}");
+}

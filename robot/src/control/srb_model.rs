@@ -198,25 +198,76 @@ pub fn world_inertia_inverse(
         .map(|inv| rz * inv * rz.transpose())
 }
 
-/// Entries of [`DiscreteSrb::a`] that can be non-zero (row, column), whatever the yaw.
-pub(crate) fn a_pattern() -> impl Iterator<Item = (usize, usize)> {
-    let diagonal = (0..STATE_DIM).map(|i| (i, i));
-    // Rz^T has zeros at (0,2), (1,2), (2,0), (2,1) for every yaw.
-    let rpy_omega = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 2)]
-        .into_iter()
-        .map(|(r, c)| (RPY + r, OMEGA + c));
-    let pos_vel = (0..3).map(|i| (POS + i, VEL + i));
-    let gravity = [(POS + 2, GRAVITY), (VEL + 2, GRAVITY)].into_iter();
-    diagonal.chain(rpy_omega).chain(pos_vel).chain(gravity)
+/// One step of the model written the way the QP's equality rows hold it:
+/// `e x_{k+1} = f x_k + g u_k`. The velocity rows are the plain integrators
+/// (`w_{k+1} = w_k + dt I_w^-1 sum r_i x f_i`, `v_{k+1} = v_k + dt (sum f_i / m - g e_z)`); the
+/// orientation and position rows use the mean of the old and new velocities
+/// (`p_{k+1} = p_k + dt (v_k + v_{k+1}) / 2`, likewise `rpy` with `Rz^T w`). Velocities are linear
+/// in time over a step with constant forces, so this is exactly [`DiscreteSrb`] (the test checks
+/// `e Ad = f` and `e Bd = g`), with far fewer non-zeros: the forces enter 6 rows instead of 12,
+/// which shrinks clarabel's KKT factor by about a quarter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct StepRows {
+    pub(crate) e: StateMatrix,
+    pub(crate) f: StateMatrix,
+    pub(crate) g: InputMatrix,
 }
 
-/// Entries of [`DiscreteSrb::b`] that can be non-zero (row, column), whatever the yaw and feet.
-pub(crate) fn b_pattern() -> impl Iterator<Item = (usize, usize)> {
+impl StepRows {
+    /// The rows for one step; arguments as for [`DiscreteSrb::new`].
+    pub(crate) fn new(
+        mass_kg: f64,
+        inertia_world_inv: &Matrix3<f64>,
+        yaw_rad: f64,
+        foot_from_com_in_world_m: &[Vector3<f64>; 4],
+        dt_s: f64,
+    ) -> StepRows {
+        let half = 0.5 * dt_s;
+        let rz_t = yaw_rotation(yaw_rad).transpose();
+        let mut e = StateMatrix::identity();
+        let mut f = StateMatrix::identity();
+        e.fixed_view_mut::<3, 3>(RPY, OMEGA)
+            .copy_from(&(-half * rz_t));
+        f.fixed_view_mut::<3, 3>(RPY, OMEGA)
+            .copy_from(&(half * rz_t));
+        e.fixed_view_mut::<3, 3>(POS, VEL)
+            .copy_from(&(-half * Matrix3::identity()));
+        f.fixed_view_mut::<3, 3>(POS, VEL)
+            .copy_from(&(half * Matrix3::identity()));
+        f[(VEL + 2, GRAVITY)] = -dt_s;
+        let mut g = InputMatrix::zeros();
+        for (i, r) in foot_from_com_in_world_m.iter().enumerate() {
+            g.fixed_view_mut::<3, 3>(OMEGA, 3 * i)
+                .copy_from(&(dt_s * inertia_world_inv * skew(r)));
+            g.fixed_view_mut::<3, 3>(VEL, 3 * i)
+                .copy_from(&(Matrix3::identity() * (dt_s / mass_kg)));
+        }
+        StepRows { e, f, g }
+    }
+}
+
+/// Orientation-rate entries that can be non-zero: `Rz^T` has zeros at (0,2), (1,2), (2,0), (2,1)
+/// for every yaw.
+const RPY_OMEGA: [(usize, usize); 5] = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 2)];
+
+/// Entries of [`StepRows::e`] that can be non-zero (row, column), whatever the yaw.
+pub(crate) fn e_pattern() -> impl Iterator<Item = (usize, usize)> {
+    let diagonal = (0..STATE_DIM).map(|i| (i, i));
+    let rpy_omega = RPY_OMEGA.into_iter().map(|(r, c)| (RPY + r, OMEGA + c));
+    let pos_vel = (0..3).map(|i| (POS + i, VEL + i));
+    diagonal.chain(rpy_omega).chain(pos_vel)
+}
+
+/// Entries of [`StepRows::f`] that can be non-zero: those of `e` plus gravity into `v_z`.
+pub(crate) fn f_pattern() -> impl Iterator<Item = (usize, usize)> {
+    e_pattern().chain(std::iter::once((VEL + 2, GRAVITY)))
+}
+
+/// Entries of [`StepRows::g`] that can be non-zero, whatever the yaw and feet.
+pub(crate) fn g_pattern() -> impl Iterator<Item = (usize, usize)> {
     (0..INPUT_DIM).flat_map(|col| {
-        let leg_axis = col % 3;
-        let rotational = (0..3).flat_map(move |r| [(RPY + r, col), (OMEGA + r, col)]);
-        let translational = [(POS + leg_axis, col), (VEL + leg_axis, col)].into_iter();
-        rotational.chain(translational)
+        let rotational = (0..3).map(move |r| (OMEGA + r, col));
+        rotational.chain(std::iter::once((VEL + col % 3, col)))
     })
 }
 
@@ -283,23 +334,31 @@ mod tests {
     }
 
     #[test]
-    fn discrete_matrices_stay_inside_the_stored_pattern() {
+    #[allow(clippy::needless_range_loop)] // (r, c) index three matrices and three masks alike
+    fn sparse_step_rows_are_the_exact_discretisation_inside_their_pattern() {
         let body = body();
-        let mut in_a = [[false; STATE_DIM]; STATE_DIM];
-        a_pattern().for_each(|(r, c)| in_a[r][c] = true);
-        let mut in_b = [[false; INPUT_DIM]; STATE_DIM];
-        b_pattern().for_each(|(r, c)| in_b[r][c] = true);
-        assert_eq!(a_pattern().count(), 13 + 5 + 3 + 2);
-        assert_eq!(b_pattern().count(), 12 * 8);
+        let mut in_e = [[false; STATE_DIM]; STATE_DIM];
+        e_pattern().for_each(|(r, c)| in_e[r][c] = true);
+        let mut in_f = [[false; STATE_DIM]; STATE_DIM];
+        f_pattern().for_each(|(r, c)| in_f[r][c] = true);
+        let mut in_g = [[false; INPUT_DIM]; STATE_DIM];
+        g_pattern().for_each(|(r, c)| in_g[r][c] = true);
+        assert_eq!(e_pattern().count(), 13 + 5 + 3);
+        assert_eq!(g_pattern().count(), 12 * 4);
         for yaw in [-2.0, 0.0, 0.3, 1.7] {
             let inv = world_inertia_inverse(&body.inertia_in_body_kgm2, yaw).unwrap_or_default();
-            let model = DiscreteSrb::new(body.mass_kg, &inv, yaw, &feet(), 0.03);
+            let dense = DiscreteSrb::new(body.mass_kg, &inv, yaw, &feet(), 0.03);
+            let rows = StepRows::new(body.mass_kg, &inv, yaw, &feet(), 0.03);
+            // e x_{k+1} = e (Ad x + Bd u) must equal f x + g u for all x, u.
+            assert!((rows.e * dense.a - rows.f).norm() < 1e-14);
+            assert!((rows.e * dense.b - rows.g).norm() < 1e-14);
             for r in 0..STATE_DIM {
                 for c in 0..STATE_DIM {
-                    assert!(in_a[r][c] || model.a[(r, c)] == 0.0, "A({r},{c})");
+                    assert!(in_e[r][c] || rows.e[(r, c)] == 0.0, "E({r},{c})");
+                    assert!(in_f[r][c] || rows.f[(r, c)] == 0.0, "F({r},{c})");
                 }
                 for c in 0..INPUT_DIM {
-                    assert!(in_b[r][c] || model.b[(r, c)] == 0.0, "B({r},{c})");
+                    assert!(in_g[r][c] || rows.g[(r, c)] == 0.0, "G({r},{c})");
                 }
             }
         }

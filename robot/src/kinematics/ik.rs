@@ -17,9 +17,10 @@ pub struct IkConfig {
     pub initial_damping_m: f64,
     /// Largest joint step per iteration (norm), rad. Default 0.5.
     pub max_step_rad: f64,
-    /// When the seed, the nominal configuration and the middle of the range all fail, also try
-    /// a grid of 18 seeds over the joint ranges (costs up to ~0.1 ms, only on failure; finds
-    /// unusual poses such as a foot above the hip). Default true.
+    /// When the seed, the nominal configuration and the middle of the range all fail, also start
+    /// from poses of a 7 x 9 x 6 grid over the joint ranges: for each of the 7 hip ab/adduction
+    /// values, the pose whose foot is nearest the target (up to ~0.1 ms, only on failure; finds
+    /// unusual poses such as a foot above the hip or a leg stretched forwards). Default true.
     pub global_search: bool,
 }
 
@@ -79,8 +80,10 @@ pub struct Reachability {
     pub q: [f64; 3],
 }
 
-/// Extra seeds of the global search.
-const GLOBAL_SEEDS: usize = 18;
+/// Extra seeds of the global search: one per hip ab/adduction value of the grid.
+const GLOBAL_SEEDS: usize = 7;
+/// Grid of the global search, points per joint (haa, hfe, kfe): 378 forward kinematics.
+const GLOBAL_GRID: [usize; 3] = [GLOBAL_SEEDS, 9, 6];
 /// Slack on the sampled reach before a target counts as out of reach, m.
 const REACH_MARGIN_M: f64 = 0.01;
 /// Grid size per joint for the nominal-configuration search.
@@ -127,18 +130,7 @@ impl LegKinematics {
         seeds[1] = self.nominal_q;
         seeds[2] = mid;
         let mut n_seeds = 3;
-        let in_reach =
-            (foot_in_body - self.hip_in_body()).norm() <= self.max_reach_m + REACH_MARGIN_M;
-        if config.global_search && in_reach {
-            for haa in [0.1, 0.5, 0.9] {
-                for hfe in [0.2, 0.5, 0.8] {
-                    for kfe in [0.25, 0.75] {
-                        seeds[n_seeds] = [at(0, haa), at(1, hfe), at(2, kfe)];
-                        n_seeds += 1;
-                    }
-                }
-            }
-        }
+        let mut global_started = false;
         let mut best = IkSolution {
             q: seed,
             status: IkStatus::Unreachable,
@@ -146,8 +138,13 @@ impl LegKinematics {
             iterations: 0,
         };
         let mut iterations = 0;
-        for start in &seeds[..n_seeds] {
-            let (q, residual_m, used) = self.levenberg_marquardt(foot_in_body, start, config);
+        let in_reach =
+            (foot_in_body - self.hip_in_body()).norm() <= self.max_reach_m + REACH_MARGIN_M;
+        let mut next = 0;
+        while next < n_seeds {
+            let (q, residual_m, used) =
+                self.levenberg_marquardt(foot_in_body, &seeds[next], config);
+            next += 1;
             iterations += used;
             if residual_m < best.residual_m {
                 best.q = q;
@@ -156,6 +153,13 @@ impl LegKinematics {
             if residual_m <= config.tolerance_m {
                 best.status = IkStatus::Converged;
                 break;
+            }
+            if next == n_seeds && config.global_search && in_reach && !global_started {
+                global_started = true;
+                for grid_seed in self.nearest_grid_poses(foot_in_body, &at) {
+                    seeds[n_seeds] = grid_seed;
+                    n_seeds += 1;
+                }
             }
         }
         best.iterations = iterations;
@@ -195,7 +199,7 @@ impl LegKinematics {
     }
 
     /// Projected Levenberg-Marquardt from one start: returns (q, residual, iterations).
-    pub(crate) fn levenberg_marquardt(
+    fn levenberg_marquardt(
         &self,
         target: &Vector3<f64>,
         start: &[f64; 3],
@@ -239,6 +243,34 @@ impl LegKinematics {
             }
         }
         (q, residual, iterations)
+    }
+
+    /// For each hip ab/adduction value of the [`GLOBAL_GRID`], the grid pose whose foot lies
+    /// nearest `target` (one seed per value keeps the seeds spread over both "branches" of the
+    /// hip); `at(joint, fraction)` maps a fraction of a joint's range to an angle.
+    fn nearest_grid_poses(
+        &self,
+        target: &Vector3<f64>,
+        at: &impl Fn(usize, f64) -> f64,
+    ) -> [[f64; 3]; GLOBAL_SEEDS] {
+        let fraction = |i: usize, n: usize| (i as f64 + 0.5) / n as f64;
+        std::array::from_fn(|a| {
+            let mut nearest = (f64::INFINITY, [0.0; 3]);
+            for b in 0..GLOBAL_GRID[1] {
+                for c in 0..GLOBAL_GRID[2] {
+                    let q = [
+                        at(0, fraction(a, GLOBAL_SEEDS)),
+                        at(1, fraction(b, GLOBAL_GRID[1])),
+                        at(2, fraction(c, GLOBAL_GRID[2])),
+                    ];
+                    let distance = (self.foot_in_body(&q) - target).norm();
+                    if distance < nearest.0 {
+                        nearest = (distance, q);
+                    }
+                }
+            }
+            nearest.1
+        })
     }
 
     /// A bent-knee configuration with the foot below the hip flexion joint: the best point of a

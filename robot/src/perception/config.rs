@@ -52,10 +52,16 @@ pub struct PerceptionConfig {
     /// A cell more than this below the median of its 3x3 neighbourhood is a hole and becomes
     /// invalid rather than filled (see `median`), m. Default 0.05.
     pub hole_depth_m: f64,
+    /// Thickness of a cell's top layer, m: a cell's height is the mean of its points at most this
+    /// below its filtered highest z (then of those within half of it of that mean; see
+    /// `heightmap::refine_surface_heights`). Default 0.04 (4 sigma of 1 cm sensor noise, so the
+    /// layer holds nearly all of a level cell's points; below `stair_min_riser_m`, so a cell that
+    /// a riser crosses keeps only its upper level).
+    pub surface_layer_m: f64,
     /// Valid neighbours (of 8) a cell needs for a normal; 3..=8. Default 3.
     pub min_normal_neighbours: usize,
     /// Largest angle between normals joined into one plane, rad: a neighbour joins when its
-    /// normal is within this of both the current cell's and the region's mean normal.
+    /// normal is within this of the region's running mean normal (see `segmentation`).
     /// Default 0.1745 (10 degrees).
     pub normal_angle_threshold_rad: f64,
     /// Cells whose normal is tilted more than this from vertical join no plane, rad: steeper than
@@ -68,7 +74,8 @@ pub struct PerceptionConfig {
     pub max_step_m: f64,
     /// Neighbourhood of the plane BFS. Default [`Connectivity::Four`].
     pub connectivity: Connectivity,
-    /// Regions with fewer cells are not planes. Default 10.
+    /// Regions with fewer cells are not planes. Default 20 (0.018 m^2 at 3 cm: several foot
+    /// contacts; smaller patches under 1 cm noise are mostly fragments of outlier clusters).
     pub min_region_cells: usize,
     /// Grid y of the row along which stair steps are probed, m. Default 0.0 (body centre line).
     pub stair_probe_y_m: f64,
@@ -86,6 +93,10 @@ pub struct PerceptionConfig {
     pub shoulders_in_body_m: [[f64; 2]; 4],
     /// Foothold candidates are safe cells within this of a shoulder's x, y, m. Default 0.10.
     pub candidate_radius_m: f64,
+    /// Cells the current cloud does not cover keep their height from the previous map (at the
+    /// same world position), so ground seen earlier, e.g. under the rear legs, stays known.
+    /// Default true.
+    pub remember_unseen_cells: bool,
     /// Stair state machine thresholds. Default [`StairStateMachineConfig::default`].
     pub stair_state_machine: StairStateMachineConfig,
 }
@@ -100,12 +111,13 @@ impl Default for PerceptionConfig {
             max_points: 4_000_000,
             spike_height_m: 0.02,
             hole_depth_m: 0.05,
+            surface_layer_m: 0.04,
             min_normal_neighbours: 3,
             normal_angle_threshold_rad: 10.0f64.to_radians(),
             max_plane_tilt_rad: 30.0f64.to_radians(),
             max_step_m: 0.04,
             connectivity: Connectivity::Four,
-            min_region_cells: 10,
+            min_region_cells: 20,
             stair_probe_y_m: 0.0,
             stair_probe_half_width_m: 0.06,
             stair_min_riser_m: 0.05,
@@ -113,6 +125,7 @@ impl Default for PerceptionConfig {
             stair_max_tilt_rad: 10.0f64.to_radians(),
             shoulders_in_body_m: [[0.2, 0.1], [0.2, -0.1], [-0.2, 0.1], [-0.2, -0.1]],
             candidate_radius_m: 0.10,
+            remember_unseen_cells: true,
             stair_state_machine: StairStateMachineConfig::default(),
         }
     }
@@ -149,6 +162,9 @@ impl PerceptionConfig {
         }
         if !positive(self.hole_depth_m) {
             return fail("hole_depth_m", "must be finite and > 0");
+        }
+        if !positive(self.surface_layer_m) {
+            return fail("surface_layer_m", "must be finite and > 0");
         }
         if !(3..=8).contains(&self.min_normal_neighbours) {
             return fail("min_normal_neighbours", "must be in 3..=8");

@@ -76,7 +76,7 @@ impl GridGeometry {
         let row = (x_m / self.resolution_m + 0.5 * self.rows as f64).floor();
         let col = (y_m / self.resolution_m + 0.5 * self.cols as f64).floor();
         let inside = row >= 0.0 && row < self.rows as f64 && col >= 0.0 && col < self.cols as f64;
-        inside.then(|| (row as usize, col as usize))
+        inside.then_some((row as usize, col as usize))
     }
 }
 
@@ -141,64 +141,211 @@ pub struct PointStats {
     pub outside_map: usize,
 }
 
+/// The sensor-to-grid transform of one update, precomputed in f32 with the cell size folded in:
+/// rows 0 and 1 map a sensor-frame point to fractional grid row and column (cell units, origin
+/// at the map's corner), row 2 to grid z in m. One 3x4 product and two range checks locate a
+/// point; nothing else varies per point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointLocator {
+    /// `[row_f, col_f, z_m] = m[..][0..3] . p + m[..][3]`.
+    m: [[f32; 4]; 3],
+    max_range_sq: f32,
+    rows_f: f32,
+    cols_f: f32,
+    cols: usize,
+}
+
+/// Where a point of the cloud goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PointFate {
+    /// Into cell `.0` (flat index) at grid z `.1`, m.
+    Cell(usize, f32),
+    /// A NaN or infinite coordinate.
+    NonFinite,
+    /// Farther than `max_range_m` from the sensor.
+    OutOfRange,
+    /// Its x, y fell off the map.
+    OutsideMap,
+}
+
+impl PointLocator {
+    /// The locator for `grid_from_sensor` on `geometry`, dropping points beyond `max_range_m`.
+    pub fn new(
+        grid_from_sensor: &Isometry3<f64>,
+        max_range_m: f64,
+        geometry: &GridGeometry,
+    ) -> Self {
+        let r = grid_from_sensor.rotation.to_rotation_matrix();
+        let r = r.matrix();
+        let t = grid_from_sensor.translation.vector;
+        let inv_res = 1.0 / geometry.resolution_m;
+        // row_f = gx / res + rows / 2, col_f = gy / res + cols / 2, both folded into the matrix
+        // in f64 before the one rounding to f32.
+        let scale = [inv_res, inv_res, 1.0];
+        let offset = [0.5 * geometry.rows as f64, 0.5 * geometry.cols as f64, 0.0];
+        let m = std::array::from_fn(|k| {
+            [
+                (r[(k, 0)] * scale[k]) as f32,
+                (r[(k, 1)] * scale[k]) as f32,
+                (r[(k, 2)] * scale[k]) as f32,
+                (t[k] * scale[k] + offset[k]) as f32,
+            ]
+        });
+        Self {
+            m,
+            max_range_sq: (max_range_m * max_range_m) as f32,
+            rows_f: geometry.rows as f32,
+            cols_f: geometry.cols as f32,
+            cols: geometry.cols,
+        }
+    }
+
+    #[inline(always)]
+    fn apply(&self, k: usize, [x, y, z]: [f32; 3]) -> f32 {
+        let m = &self.m[k];
+        m[0] * x + m[1] * y + m[2] * z + m[3]
+    }
+
+    /// The cell and grid z of an in-range, on-map point, else `None`. A NaN coordinate fails the
+    /// map test and an infinite one the range test, so this agrees with [`Self::fate`].
+    #[inline(always)]
+    pub fn locate(&self, p: [f32; 3]) -> Option<(usize, f32)> {
+        let [x, y, z] = p;
+        if x * x + y * y + z * z > self.max_range_sq {
+            return None;
+        }
+        let row_f = self.apply(0, p);
+        let col_f = self.apply(1, p);
+        // Written so that NaN fails too; `as usize` of a value in [0, n) is its floor.
+        if !(row_f >= 0.0 && row_f < self.rows_f && col_f >= 0.0 && col_f < self.cols_f) {
+            return None;
+        }
+        Some((
+            row_f as usize * self.cols + col_f as usize,
+            self.apply(2, p),
+        ))
+    }
+
+    /// What happens to `p`, with the reason when it is dropped.
+    #[inline(always)]
+    pub fn fate(&self, p: [f32; 3]) -> PointFate {
+        let [x, y, z] = p;
+        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+            return PointFate::NonFinite;
+        }
+        match self.locate(p) {
+            Some((cell, z)) => PointFate::Cell(cell, z),
+            None if x * x + y * y + z * z > self.max_range_sq => PointFate::OutOfRange,
+            None => PointFate::OutsideMap,
+        }
+    }
+}
+
 /// Bins `points` (sensor frame) into `highest_z` (one entry per cell, world z in m, or
 /// [`EMPTY_CELL`]), keeping the highest z per cell. O(points); allocates nothing.
 ///
-/// `grid_from_sensor` maps sensor-frame points into the grid frame. Points farther than
-/// `max_range_m` from the sensor origin, outside the map, or not finite are dropped and counted.
+/// `locator` maps sensor-frame points into cells. Points farther than its range from the sensor
+/// origin, outside the map, or not finite are dropped and counted.
 pub fn bin_highest_z(
     points: &[[f32; 3]],
-    grid_from_sensor: &Isometry3<f64>,
-    max_range_m: f64,
-    geometry: &GridGeometry,
+    locator: &PointLocator,
     highest_z: &mut [f32],
 ) -> PointStats {
     highest_z.fill(EMPTY_CELL);
-    let rotation = grid_from_sensor.rotation.to_rotation_matrix();
-    let m = rotation.matrix().cast::<f32>();
-    let t = grid_from_sensor.translation.vector.cast::<f32>();
-    let inv_res = (1.0 / geometry.resolution_m) as f32;
-    let half_rows = 0.5 * geometry.rows as f32;
-    let half_cols = 0.5 * geometry.cols as f32;
-    let rows_f = geometry.rows as f32;
-    let cols_f = geometry.cols as f32;
-    let cols = geometry.cols;
-    let max_range_sq = (max_range_m * max_range_m) as f32;
-
     let mut stats = PointStats {
         received: points.len(),
         ..PointStats::default()
     };
-    for &[x, y, z] in points {
-        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
-            stats.non_finite += 1;
-            continue;
-        }
-        if x * x + y * y + z * z > max_range_sq {
-            stats.out_of_range += 1;
-            continue;
-        }
-        let gx = m[(0, 0)] * x + m[(0, 1)] * y + m[(0, 2)] * z + t.x;
-        let gy = m[(1, 0)] * x + m[(1, 1)] * y + m[(1, 2)] * z + t.y;
-        let gz = m[(2, 0)] * x + m[(2, 1)] * y + m[(2, 2)] * z + t.z;
-        let row_f = gx * inv_res + half_rows;
-        let col_f = gy * inv_res + half_cols;
-        // Written so that NaN fails too; `as usize` of a value in [0, n) is its floor.
-        if !(row_f >= 0.0 && row_f < rows_f && col_f >= 0.0 && col_f < cols_f) {
-            stats.outside_map += 1;
-            continue;
-        }
-        match highest_z.get_mut(row_f as usize * cols + col_f as usize) {
-            Some(cell) => {
-                if gz > *cell {
-                    *cell = gz;
+    for &p in points {
+        match locator.fate(p) {
+            PointFate::Cell(i, z) => match highest_z.get_mut(i) {
+                Some(cell) => {
+                    *cell = cell.max(z);
+                    stats.binned += 1;
                 }
-                stats.binned += 1;
-            }
-            None => stats.outside_map += 1,
+                None => stats.outside_map += 1,
+            },
+            PointFate::NonFinite => stats.non_finite += 1,
+            PointFate::OutOfRange => stats.out_of_range += 1,
+            PointFate::OutsideMap => stats.outside_map += 1,
         }
     }
     stats
+}
+
+/// Thresholds of the top-surface estimate, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceParams {
+    /// Thickness of a cell's top layer below its filtered highest z.
+    pub layer_m: f32,
+    /// Points more than this above the filtered highest z are outliers (as in `median`).
+    pub spike_height_m: f32,
+}
+
+/// Per-cell sums of the top-surface estimate, sized once.
+#[derive(Clone, Debug)]
+pub struct SurfaceScratch {
+    /// Sum of height offsets from the reference and count of points, per cell.
+    acc: Vec<[f32; 2]>,
+}
+
+impl SurfaceScratch {
+    /// Scratch for `cells` cells.
+    pub fn new(cells: usize) -> Self {
+        Self {
+            acc: vec![[0.0; 2]; cells],
+        }
+    }
+}
+
+/// Replaces each valid cell's filtered highest z in `heights_m` by the height of its top
+/// surface: the mean of its points within `[h - layer_m, h + spike_height_m]` of the filtered
+/// highest z `h`, then the mean of its points within `layer_m / 2` of that mean. Cells with no
+/// such point keep `h`. Two passes over the cloud; allocates nothing.
+///
+/// Why: the highest of n points with Gaussian noise sigma scatters by ~0.45 sigma (n ~ 20) and
+/// more with n, an upward outlier below the spike threshold moves it fully, while the mean of
+/// the top layer scatters by sigma / sqrt(n) (0.22 cm against 0.6 cm measured at 1 cm sensor noise and
+/// 18 points per cell). The layer keeps what made the highest z the paper's choice: a cell that
+/// a riser crosses takes its upper level (the lower points lie a riser below, outside the
+/// layer), and a deep floor seen through a gap stays out of the rim cells. On noise-free data a
+/// level cell's top surface is its highest z exactly; a sloped cell's is the mean height of its
+/// points (near its centre) rather than that of its top edge.
+pub fn refine_surface_heights(
+    points: &[[f32; 3]],
+    locator: &PointLocator,
+    params: &SurfaceParams,
+    valid: &[bool],
+    heights_m: &mut [f32],
+    scratch: &mut SurfaceScratch,
+) {
+    let windows = [
+        (-params.layer_m, params.spike_height_m),
+        (-0.5 * params.layer_m, 0.5 * params.layer_m),
+    ];
+    let acc = &mut scratch.acc;
+    for (lo, hi) in windows {
+        acc.fill([0.0; 2]);
+        for &p in points {
+            let Some((i, z)) = locator.locate(p) else {
+                continue;
+            };
+            // Invalid cells hold NaN: every comparison fails and they take nothing.
+            let (Some(&h), Some(a)) = (heights_m.get(i), acc.get_mut(i)) else {
+                continue;
+            };
+            let d = z - h;
+            if d >= lo && d <= hi {
+                a[0] += d;
+                a[1] += 1.0;
+            }
+        }
+        for ((h, a), &v) in heights_m.iter_mut().zip(acc.iter()).zip(valid) {
+            if v && a[1] > 0.0 {
+                *h += a[0] / a[1];
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -256,7 +403,8 @@ mod tests {
             [0.7, 0.0, 0.0],
             [20.0, 0.0, 0.0],
         ];
-        let stats = bin_highest_z(&points, &Isometry3::identity(), 10.0, &g, &mut z);
+        let locator = PointLocator::new(&Isometry3::identity(), 10.0, &g);
+        let stats = bin_highest_z(&points, &locator, &mut z);
         assert_eq!(
             stats,
             PointStats {

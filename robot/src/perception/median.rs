@@ -13,7 +13,8 @@
 //! `hole_depth_m` below `m`, the cell is a hole (a trench floor seen through a narrow gap, or a
 //! return through the surface) and becomes invalid; otherwise its height is `m`. A plain median
 //! would lift a one-cell trench to the platform height and report the gap as ground. Cells without
-//! data stay invalid: the filter never fills them.
+//! data stay invalid: the filter never fills them. The medians of the final decision are taken
+//! over neighbours already cleaned of spikes by a first pass (see [`median_filter_3x3`]).
 
 use super::heightmap::{EMPTY_CELL, GridGeometry};
 
@@ -86,45 +87,84 @@ pub struct MedianParams {
     pub hole_depth_m: f32,
 }
 
+/// Lower median of the values with data in the 3x3 window around `(row, col)`, the window padded
+/// by replicating the border cells; `None` when the window holds no data.
+#[inline]
+fn window_median(z: &[f32], rows: usize, cols: usize, row: usize, col: usize) -> Option<f32> {
+    if row > 0 && row + 1 < rows && col > 0 && col + 1 < cols {
+        // Interior: nine loads at fixed offsets, and the sorting network when all hold data.
+        let i = row * cols + col;
+        let window = [
+            z[i - cols - 1],
+            z[i - cols],
+            z[i - cols + 1],
+            z[i - 1],
+            z[i],
+            z[i + 1],
+            z[i + cols - 1],
+            z[i + cols],
+            z[i + cols + 1],
+        ];
+        if window.iter().all(|&v| v != EMPTY_CELL) {
+            return Some(median9(window));
+        }
+    }
+    let window_rows = [row.saturating_sub(1), row, (row + 1).min(rows - 1)];
+    let window_cols = [col.saturating_sub(1), col, (col + 1).min(cols - 1)];
+    let mut window = [0.0f32; 9];
+    let mut n = 0;
+    for r in window_rows {
+        for c in window_cols {
+            let v = z[r * cols + c];
+            if v != EMPTY_CELL {
+                window[n] = v;
+                n += 1;
+            }
+        }
+    }
+    (n > 0).then(|| median_small(&mut window, n))
+}
+
 /// Filters `highest_z` (from binning, [`EMPTY_CELL`] where empty) into `heights_m` (NaN where
-/// invalid) and `valid`. All slices have `geometry.cells()` entries.
+/// invalid) and `valid`; `cleaned` is scratch. All slices have `geometry.cells()` entries.
+///
+/// Two passes: the first replaces spikes by their window's median (holes keep their value);
+/// the second judges every cell against the median of the first pass's values. A single pass
+/// takes its medians over raw neighbours, so two outliers near a riser (say one in the lower row
+/// and one a row below it, both at the upper level) make each other look like ground: the
+/// upper-level outlier is kept, and the lower-row cells next to it see a majority of upper
+/// values and are made holes, which leaves the riser row with a flat-looking window.
 pub fn median_filter_3x3(
     geometry: &GridGeometry,
     highest_z: &[f32],
     params: &MedianParams,
+    cleaned: &mut [f32],
     heights_m: &mut [f32],
     valid: &mut [bool],
 ) -> MedianStats {
     let (rows, cols) = (geometry.rows, geometry.cols);
-    let mut stats = MedianStats::default();
     for row in 0..rows {
-        // Replicate padding: clamped neighbour rows and columns.
-        let window_rows = [row.saturating_sub(1), row, (row + 1).min(rows - 1)];
         for col in 0..cols {
             let i = row * cols + col;
             let own = highest_z[i];
-            if own == EMPTY_CELL {
-                heights_m[i] = f32::NAN;
-                valid[i] = false;
-                continue;
-            }
-            let window_cols = [col.saturating_sub(1), col, (col + 1).min(cols - 1)];
-            let mut window = [0.0f32; 9];
-            let mut n = 0;
-            for r in window_rows {
-                let base = r * cols;
-                for c in window_cols {
-                    let z = highest_z[base + c];
-                    if z != EMPTY_CELL {
-                        window[n] = z;
-                        n += 1;
-                    }
+            cleaned[i] = match window_median(highest_z, rows, cols, row, col) {
+                Some(median) if own != EMPTY_CELL && own > median + params.spike_height_m => median,
+                _ => own,
+            };
+        }
+    }
+    let mut stats = MedianStats::default();
+    for row in 0..rows {
+        for col in 0..cols {
+            let i = row * cols + col;
+            let own = highest_z[i];
+            let median = match window_median(cleaned, rows, cols, row, col) {
+                Some(median) if own != EMPTY_CELL => median,
+                _ => {
+                    heights_m[i] = f32::NAN;
+                    valid[i] = false;
+                    continue;
                 }
-            }
-            let median = if n == 9 {
-                median9(window)
-            } else {
-                median_small(&mut window, n)
             };
             if own < median - params.hole_depth_m {
                 heights_m[i] = f32::NAN;
@@ -166,7 +206,8 @@ mod tests {
             spike_height_m: 0.02,
             hole_depth_m: 0.05,
         };
-        let stats = median_filter_3x3(geometry, raw, &params, &mut h, &mut v);
+        let mut cleaned = vec![0.0; geometry.cells()];
+        let stats = median_filter_3x3(geometry, raw, &params, &mut cleaned, &mut h, &mut v);
         (h, v, stats)
     }
 

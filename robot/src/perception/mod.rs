@@ -13,6 +13,7 @@
 //! - `config`: [`PerceptionConfig`] (documented defaults, validated) and [`ConfigError`].
 //! - `heightmap`: grid layout, grid pose, binning of points into the highest z per cell.
 //! - `median`: 3x3 median filter (sorting network) replacing outliers and marking deep holes.
+//! - `memory`: cells the cloud misses keep their previous height (at the same world position).
 //! - `normals`: PCA normals over 3x3 neighbourhoods with a closed-form 3x3 eigen solve.
 //! - `segmentation`: BFS planar regions with an angle and a step threshold.
 //! - `erosion`: safe cells by 3x3 cross erosion per plane, and the distance-to-edge field.
@@ -25,6 +26,7 @@ mod config;
 mod erosion;
 mod heightmap;
 mod median;
+mod memory;
 mod normals;
 mod pipeline;
 mod segmentation;
@@ -46,6 +48,6 @@ pub use pipeline::{
 pub use segmentation::{NO_PLANE, PlanarRegion};
 pub use stairs::StairEstimate;
 pub use state_machine::{
-    StairMachineInput, StairState, StairStateMachine, StairStateMachineConfig,
+    FootholdCandidates, StairMachineInput, StairState, StairStateMachine, StairStateMachineConfig,
     count_foothold_candidates,
 };

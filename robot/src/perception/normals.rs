@@ -109,7 +109,7 @@ pub fn smallest_eigenpair(a: &Matrix3<f64>) -> Option<(f64, Vector3<f64>)> {
         }
     }
     // |cross| ~ (l_max - l_min)(l_mid - l_min); demand l_mid - l_min > 1e-6 of the spread p.
-    if !(best_sq > 1e-12 * p2 * p2) {
+    if best_sq.is_nan() || best_sq <= 1e-12 * p2 * p2 {
         return None;
     }
     Some((lambda_min, best / best_sq.sqrt()))

@@ -10,8 +10,12 @@ use thiserror::Error;
 
 use super::config::{ConfigError, PerceptionConfig};
 use super::erosion::{distance_to_edge, erode_planes};
-use super::heightmap::{GridGeometry, GridPose, PointStats, bin_highest_z};
+use super::heightmap::{
+    GridGeometry, GridPose, PointLocator, PointStats, SurfaceParams, SurfaceScratch, bin_highest_z,
+    refine_surface_heights,
+};
 use super::median::{MedianParams, median_filter_3x3};
+use super::memory::carry_over;
 use super::normals::{NormalField, estimate_normals};
 use super::segmentation::{PlanarRegion, SegmentationParams, Segmenter, Segments};
 use super::stairs::{ProbeCrossing, StairEstimate, StairParams, estimate_stairs};
@@ -45,6 +49,8 @@ pub struct StageTimings {
     pub binning: Duration,
     /// 3x3 median filter.
     pub median: Duration,
+    /// Top-surface heights (two more passes over the cloud).
+    pub surface: Duration,
     /// PCA normals.
     pub normals: Duration,
     /// BFS planar regions.
@@ -86,7 +92,8 @@ pub struct TerrainOutput {
     pub geometry: GridGeometry,
     /// The grid frame in the world (body x, y and yaw; z is world z).
     pub world_from_grid: GridPose,
-    /// Median-filtered world z per cell, m; NaN where not `valid`.
+    /// World z of each cell's top surface, m: the mean of its points near its median-filtered
+    /// highest z (see `heightmap::refine_surface_heights`); NaN where not `valid`.
     pub heights_m: Vec<f32>,
     /// True where the cell has a height. Invalid cells are never zero-height ground.
     pub valid: Vec<bool>,
@@ -111,8 +118,11 @@ pub struct TerrainOutput {
     pub boundary_cells: Vec<u32>,
     /// Riser and tread of the stairs ahead, when seen.
     pub stairs: Option<StairEstimate>,
-    /// Foothold candidates per leg (LF, RF, LB, RB) around the shoulders.
+    /// Foothold candidates (safe cells within `candidate_radius_m` of each shoulder) per leg,
+    /// order LF, RF, LB, RB.
     pub candidates: [u32; 4],
+    /// Cells of each leg's search disc that lie on the map (the most candidates it could have).
+    pub candidate_disc_cells: [u32; 4],
     /// Stair state after this update.
     pub stair_state: StairState,
     /// Counters and timings.
@@ -139,6 +149,7 @@ impl TerrainOutput {
             boundary_cells: Vec::with_capacity(n),
             stairs: None,
             candidates: [0; 4],
+            candidate_disc_cells: [0; 4],
             stair_state: StairState::OnGround,
             stats: PerceptionStats::default(),
         }
@@ -163,10 +174,14 @@ pub struct TerrainPerception {
     config: PerceptionConfig,
     geometry: GridGeometry,
     highest_z: Vec<f32>,
+    median_scratch: Vec<f32>,
+    surface: SurfaceScratch,
     segmenter: Segmenter,
     crossings: Vec<ProbeCrossing>,
     machine: StairStateMachine,
     output: TerrainOutput,
+    /// Updates run so far (map memory starts from the second).
+    updates: u64,
 }
 
 impl TerrainPerception {
@@ -178,11 +193,14 @@ impl TerrainPerception {
         Ok(Self {
             geometry,
             highest_z: vec![0.0; n],
+            median_scratch: vec![0.0; n],
+            surface: SurfaceScratch::new(n),
             segmenter: Segmenter::new(n),
             crossings: Vec::with_capacity(geometry.rows),
             machine: StairStateMachine::new(config.stair_state_machine),
             output: TerrainOutput::new(geometry, config.min_region_cells),
             config,
+            updates: 0,
         })
     }
 
@@ -239,14 +257,22 @@ impl TerrainPerception {
 
         let grid_pose = GridPose::from_world_from_body(world_from_body);
         let grid_from_sensor = grid_pose.isometry().inverse() * world_from_body * body_from_sensor;
+        let previous_grid_pose = out.world_from_grid;
         out.world_from_grid = grid_pose;
-        let point_stats = bin_highest_z(
-            points,
-            &grid_from_sensor,
-            c.max_range_m,
-            g,
-            &mut self.highest_z,
-        );
+        let locator = PointLocator::new(&grid_from_sensor, c.max_range_m, g);
+        let point_stats = bin_highest_z(points, &locator, &mut self.highest_z);
+        // Map memory: cells this cloud misses keep their previous height (see `memory`).
+        if c.remember_unseen_cells && self.updates > 0 {
+            carry_over(
+                g,
+                &previous_grid_pose,
+                &grid_pose,
+                &out.heights_m,
+                &out.valid,
+                &mut self.highest_z,
+            );
+        }
+        self.updates += 1;
         let t_binning = Instant::now();
 
         let median = median_filter_3x3(
@@ -256,10 +282,24 @@ impl TerrainPerception {
                 spike_height_m: c.spike_height_m as f32,
                 hole_depth_m: c.hole_depth_m as f32,
             },
+            &mut self.median_scratch,
             &mut out.heights_m,
             &mut out.valid,
         );
         let t_median = Instant::now();
+
+        refine_surface_heights(
+            points,
+            &locator,
+            &SurfaceParams {
+                layer_m: c.surface_layer_m as f32,
+                spike_height_m: c.spike_height_m as f32,
+            },
+            &out.valid,
+            &mut out.heights_m,
+            &mut self.surface,
+        );
+        let t_surface = Instant::now();
 
         let normal_cells = estimate_normals(
             g,
@@ -317,11 +357,14 @@ impl TerrainPerception {
             let in_world = world_from_body * Point3::new(x, y, 0.0);
             grid_pose.grid_from_world_xy([in_world.x, in_world.y])
         });
-        out.candidates =
+        let candidates =
             count_foothold_candidates(g, &out.safe, &shoulders_in_grid, c.candidate_radius_m);
+        out.candidates = candidates.safe;
+        out.candidate_disc_cells = candidates.disc_cells;
         let (_roll, pitch, _yaw) = world_from_body.rotation.euler_angles();
         out.stair_state = self.machine.step(&StairMachineInput {
             candidates: out.candidates,
+            disc_cells: out.candidate_disc_cells,
             body_pitch_rad: pitch,
         });
         let t_stairs = Instant::now();
@@ -336,7 +379,8 @@ impl TerrainPerception {
             timings: StageTimings {
                 binning: t_binning - start,
                 median: t_median - t_binning,
-                normals: t_normals - t_median,
+                surface: t_surface - t_median,
+                normals: t_normals - t_surface,
                 segmentation: t_segmentation - t_normals,
                 erosion: t_erosion - t_segmentation,
                 stairs: t_stairs - t_erosion,

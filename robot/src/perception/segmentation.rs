@@ -1,10 +1,14 @@
 //! Planar regions by BFS over cells with a normal.
 //!
-//! Only cells with a normal tilted at most `max_plane_tilt` from vertical take part. Cells are
-//! seeded in index order. A neighbour joins the region when it has a normal, is not yet
-//! visited, its normal is within the threshold angle of both the current cell's normal and the
-//! region's running mean normal (the second test stops slow drift across a rounded kink), and its
-//! height differs from the current cell's by less than the step threshold. Regions with fewer than
+//! Only cells with a normal tilted at most `max_plane_tilt` from vertical take part. Seeds are
+//! taken in index order, first among "stable" cells (normal within half the threshold of its
+//! 4-neighbours'), then among the rest. A neighbour joins the region when it has a normal, is not yet
+//! visited, its normal is within the threshold angle of the region's running mean normal, and its
+//! height differs from the current cell's by less than the step threshold. Comparing with the
+//! mean rather than with the neighbour itself (the paper's wording) stops slow drift across a
+//! rounded kink and is robust to per-cell noise: at 1 cm sensor noise a 3 cm cell's PCA normal
+//! scatters by ~3 degrees, so the difference of two neighbours' normals often exceeds 10 degrees
+//! while each stays well within 10 degrees of the mean. Regions with fewer than
 //! the minimum cell count are not planes: their cells get id 0 (and stay visited).
 //!
 //! Boundary representation: a region's boundary is the list of its cells (flat indices, BFS order)
@@ -15,6 +19,7 @@ use std::ops::Range;
 
 use super::config::Connectivity;
 use super::heightmap::GridGeometry;
+use super::normals::{Moments, pca_normal};
 
 /// Plane id of a cell in no planar region.
 pub const NO_PLANE: u32 = 0;
@@ -24,8 +29,10 @@ pub const NO_PLANE: u32 = 0;
 pub struct PlanarRegion {
     /// Region id, 1-based and consecutive in discovery order; never [`NO_PLANE`].
     pub id: u32,
-    /// Mean unit normal of its interior (non-boundary) cells, or of all its cells if it has no
-    /// interior: border cells' PCA windows straddle the edge and lean towards the far side.
+    /// Unit normal of the least-squares (PCA) plane through all its cell centres and heights
+    /// (z >= 0); the mean cell normal if its cells are collinear. A fit over the whole region
+    /// averages the height noise of every cell, where a mean of per-cell normals would also
+    /// average the lean of border cells whose windows straddle the edge.
     pub normal: [f32; 3],
     /// Mean of its cell centres and heights, m.
     pub centroid_m: [f32; 3],
@@ -126,9 +133,31 @@ impl Segmenter {
             Connectivity::Eight => &N8,
         };
         let res = geometry.resolution_m as f32;
+        // Seeds: first only "stable" cells (normal within half the threshold of every 4-neighbour
+        // with a normal, at least 3 of them), then any cell left. A seed whose own normal is off
+        // by noise would otherwise start a tilted region that steals level cells.
+        let cos_half = (0.5 * params.cos_max_angle.clamp(-1.0, 1.0).acos()).cos();
+        let stable = |cell: usize| {
+            let (row, col) = geometry.row_col(cell);
+            let mut agreeing = 0;
+            for &d in &N4 {
+                if let Some(j) = neighbour(geometry, row, col, d).filter(|&j| has_normal[j]) {
+                    if dot(&normals[j], &normals[cell]) < cos_half {
+                        return false;
+                    }
+                    agreeing += 1;
+                }
+            }
+            agreeing >= 3
+        };
         let mut next_id: u32 = 1;
-        for seed in 0..geometry.cells() {
+        let seeds = (0..geometry.cells()).chain(0..geometry.cells());
+        for (k, seed) in seeds.enumerate() {
+            let first_pass = k < geometry.cells();
             if self.visited[seed] || !has_normal[seed] || normals[seed][2] < params.cos_max_tilt {
+                continue;
+            }
+            if first_pass && !stable(seed) {
                 continue;
             }
             self.queue.clear();
@@ -141,7 +170,6 @@ impl Segmenter {
                 let cell = self.queue[head] as usize;
                 head += 1;
                 let (row, col) = geometry.row_col(cell);
-                let own_normal = &normals[cell];
                 let own_height = heights_m[cell];
                 let sum_norm = (normal_sum[0] * normal_sum[0]
                     + normal_sum[1] * normal_sum[1]
@@ -152,7 +180,7 @@ impl Segmenter {
                 let mean = if sum_norm > 1e-6 {
                     normal_sum.map(|s| (s / sum_norm) as f32)
                 } else {
-                    *own_normal
+                    normals[cell]
                 };
                 for &d in offsets {
                     let Some(j) = neighbour(geometry, row, col, d) else {
@@ -163,7 +191,6 @@ impl Segmenter {
                     }
                     let n = &normals[j];
                     if n[2] < params.cos_max_tilt
-                        || dot(n, own_normal) < params.cos_max_angle
                         || dot(n, &mean) < params.cos_max_angle
                         || (heights_m[j] - own_height).abs() >= params.max_step_m
                     {
@@ -183,9 +210,12 @@ impl Segmenter {
                 }
                 continue;
             }
-            // Accepted: centroid, mean normal of the interior cells and boundary cells.
+            // Accepted: centroid, plane-fit normal and boundary cells.
             let mut centroid = [0.0f64; 3];
-            let mut interior_sum = [0.0f64; 3];
+            let mut moments = Moments::default();
+            let (seed_row, seed_col) = geometry.row_col(seed);
+            let [seed_x, seed_y] = geometry.cell_centre_m(seed_row, seed_col);
+            let seed_h = f64::from(heights_m[seed]);
             let start = boundary_cells.len();
             for &cell in &self.queue {
                 let cell = cell as usize;
@@ -194,29 +224,29 @@ impl Segmenter {
                 centroid[0] += x;
                 centroid[1] += y;
                 centroid[2] += f64::from(heights_m[cell]);
+                // About the seed cell, to keep the sums well conditioned.
+                moments.add([x - seed_x, y - seed_y, f64::from(heights_m[cell]) - seed_h]);
                 let on_boundary = N4.iter().any(|&d| {
                     neighbour(geometry, row, col, d).is_none_or(|j| plane_id[j] != next_id)
                 });
                 if on_boundary {
                     boundary_cells.push(cell as u32);
-                } else {
-                    for (sum, v) in interior_sum.iter_mut().zip(&normals[cell]) {
-                        *sum += f64::from(*v);
-                    }
                 }
-            }
-            if boundary_cells.len() - start < self.queue.len() {
-                normal_sum = interior_sum;
             }
             let count = self.queue.len();
             let sum_norm = (normal_sum[0] * normal_sum[0]
                 + normal_sum[1] * normal_sum[1]
                 + normal_sum[2] * normal_sum[2])
                 .sqrt();
-            let normal = if sum_norm > 1e-6 {
-                normal_sum.map(|s| (s / sum_norm) as f32)
-            } else {
-                [0.0, 0.0, 1.0]
+            let normal = match pca_normal(&moments) {
+                Some(fit) => [
+                    fit.normal.x as f32,
+                    fit.normal.y as f32,
+                    fit.normal.z as f32,
+                ],
+                // A region in one row or column has no plane fit: its mean cell normal.
+                None if sum_norm > 1e-6 => normal_sum.map(|s| (s / sum_norm) as f32),
+                None => [0.0, 0.0, 1.0],
             };
             regions.push(PlanarRegion {
                 id: next_id,

@@ -20,17 +20,19 @@ use crate::terrain::TERRAIN_GROUP;
 pub struct DepthConfig {
     /// Produce point clouds at all. Default true.
     pub enabled: bool,
-    /// Mounting pose `body_from_sensor`. Default: 0.25 m ahead of the trunk origin (the canine's
-    /// front face), pitched 55 degrees down, so the rays cover the ground from under the sensor
-    /// (90 degrees down, with the default field of view) to about 1 m ahead.
+    /// Mounting pose `body_from_sensor`. Default: under the trunk, 5 cm ahead of its origin,
+    /// looking straight down with a wide field of view (as the belly and side cameras of real
+    /// quadrupeds together do), so the ground under all four feet and about 0.45 m around is
+    /// seen at a standing height of 0.35 m. A forward-only sensor never sees under the hind legs:
+    /// they would have no footholds until the map memory had been carried 0.5 m.
     pub body_from_sensor: WirePose,
-    /// Horizontal field of view, rad. Default 90 degrees.
+    /// Horizontal field of view, rad. Default 100 degrees.
     pub horizontal_fov_rad: f64,
-    /// Vertical field of view, rad. Default 70 degrees.
+    /// Vertical field of view, rad. Default 100 degrees.
     pub vertical_fov_rad: f64,
-    /// Rays per row. Default 48.
+    /// Rays per row. Default 64.
     pub width_px: usize,
-    /// Rows. Default 36.
+    /// Rows. Default 64.
     pub height_px: usize,
     /// Scan rate, Hz. Default 80 (the paper's terrain-awareness rate). Scans happen on the first
     /// control tick at or after each period.
@@ -47,17 +49,17 @@ pub struct DepthConfig {
 
 impl Default for DepthConfig {
     fn default() -> Self {
-        let half_pitch = 0.5 * 55f64.to_radians();
+        let half_pitch = 0.5 * 90f64.to_radians();
         DepthConfig {
             enabled: true,
             body_from_sensor: WirePose {
-                translation_m: [0.25, 0.0, 0.0],
+                translation_m: [0.05, 0.0, -0.06],
                 rotation_xyzw: [0.0, half_pitch.sin(), 0.0, half_pitch.cos()],
             },
-            horizontal_fov_rad: 90f64.to_radians(),
-            vertical_fov_rad: 70f64.to_radians(),
-            width_px: 48,
-            height_px: 36,
+            horizontal_fov_rad: 100f64.to_radians(),
+            vertical_fov_rad: 100f64.to_radians(),
+            width_px: 64,
+            height_px: 64,
             rate_hz: 80.0,
             min_range_m: 0.05,
             max_range_m: 3.0,
@@ -70,7 +72,10 @@ impl Default for DepthConfig {
 impl DepthConfig {
     pub(crate) fn check(&self) -> Result<(), InvalidField> {
         if !self.body_from_sensor.is_finite() {
-            return Err(InvalidField::new("depth.body_from_sensor", "must be finite"));
+            return Err(InvalidField::new(
+                "depth.body_from_sensor",
+                "must be finite",
+            ));
         }
         let q = self.body_from_sensor.rotation_xyzw;
         let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -82,19 +87,33 @@ impl DepthConfig {
         }
         check_positive("depth.horizontal_fov_rad", self.horizontal_fov_rad, 3.1)?;
         check_positive("depth.vertical_fov_rad", self.vertical_fov_rad, 3.1)?;
-        for (field, n) in [("depth.width_px", self.width_px), ("depth.height_px", self.height_px)] {
+        for (field, n) in [
+            ("depth.width_px", self.width_px),
+            ("depth.height_px", self.height_px),
+        ] {
             if n == 0 || n > 4096 {
-                return Err(InvalidField::new(field, format!("must be in [1, 4096], got {n}")));
+                return Err(InvalidField::new(
+                    field,
+                    format!("must be in [1, 4096], got {n}"),
+                ));
             }
         }
         check_positive("depth.rate_hz", self.rate_hz, 1000.0)?;
         check_range("depth.min_range_m", self.min_range_m, 0.0, 100.0)?;
         check_positive("depth.max_range_m", self.max_range_m, 1000.0)?;
         if self.max_range_m <= self.min_range_m {
-            return Err(InvalidField::new("depth.max_range_m", "must exceed depth.min_range_m"));
+            return Err(InvalidField::new(
+                "depth.max_range_m",
+                "must exceed depth.min_range_m",
+            ));
         }
         check_range("depth.range_noise_m", self.range_noise_m, 0.0, 1.0)?;
-        check_range("depth.dropout_probability", self.dropout_probability, 0.0, 1.0)
+        check_range(
+            "depth.dropout_probability",
+            self.dropout_probability,
+            0.0,
+            1.0,
+        )
     }
 
     /// `body_from_sensor` as a rapier pose.
@@ -103,8 +122,7 @@ impl DepthConfig {
         let q = self.body_from_sensor.rotation_xyzw;
         Pose::from_parts(
             Vector::new(t[0] as Real, t[1] as Real, t[2] as Real),
-            Rotation::from_xyzw(q[0] as Real, q[1] as Real, q[2] as Real, q[3] as Real)
-                .normalize(),
+            Rotation::from_xyzw(q[0] as Real, q[1] as Real, q[2] as Real, q[3] as Real).normalize(),
         )
     }
 }
@@ -122,7 +140,10 @@ impl DepthSensor {
     pub(crate) fn new(config: DepthConfig) -> Self {
         let (w, h) = (config.width_px, config.height_px);
         let step = |fov: f64, n: usize| if n > 1 { fov / (n - 1) as f64 } else { 0.0 };
-        let (d_az, d_el) = (step(config.horizontal_fov_rad, w), step(config.vertical_fov_rad, h));
+        let (d_az, d_el) = (
+            step(config.horizontal_fov_rad, w),
+            step(config.vertical_fov_rad, h),
+        );
         let mut directions_in_sensor = Vec::with_capacity(w * h);
         for row in 0..h {
             // Row 0 is the top of the image (highest elevation).

@@ -26,8 +26,18 @@ impl Default for EncoderConfig {
 
 impl EncoderConfig {
     pub(crate) fn check(&self) -> Result<(), InvalidField> {
-        check_range("encoders.position_noise_rad", self.position_noise_rad, 0.0, 1.0)?;
-        check_range("encoders.velocity_noise_radps", self.velocity_noise_radps, 0.0, 100.0)
+        check_range(
+            "encoders.position_noise_rad",
+            self.position_noise_rad,
+            0.0,
+            1.0,
+        )?;
+        check_range(
+            "encoders.velocity_noise_radps",
+            self.velocity_noise_radps,
+            0.0,
+            100.0,
+        )
     }
 }
 

@@ -33,7 +33,12 @@ impl ImuConfig {
     pub(crate) fn check(&self) -> Result<(), InvalidField> {
         check_range("imu.gyro_noise_radps", self.gyro_noise_radps, 0.0, 10.0)?;
         check_range("imu.accel_noise_mps2", self.accel_noise_mps2, 0.0, 100.0)?;
-        check_range("imu.orientation_noise_rad", self.orientation_noise_rad, 0.0, 1.0)
+        check_range(
+            "imu.orientation_noise_rad",
+            self.orientation_noise_rad,
+            0.0,
+            1.0,
+        )
     }
 }
 

@@ -8,11 +8,11 @@ mod depth;
 mod encoders;
 mod imu;
 
+pub(crate) use depth::terrain_only_filter;
 pub use depth::{DepthConfig, DepthSensor};
 pub use encoders::{EncoderConfig, Encoders};
-pub use imu::{Imu, ImuConfig};
-pub(crate) use depth::terrain_only_filter;
 pub(crate) use imu::TrunkMotion;
+pub use imu::{Imu, ImuConfig};
 
 use rand_distr::{Distribution, Normal};
 

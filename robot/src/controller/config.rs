@@ -1,0 +1,138 @@
+//! Settings of the whole robot stack.
+
+use crate::control::{JointControlConfig, MpcConfig};
+use crate::goal::GoalPolicy;
+use crate::perception::PerceptionConfig;
+use crate::planning::{BodyPoseConfig, CrawlTiming, FootstepConfig};
+
+/// Which footstep and body-pose planner runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum PlannerKind {
+    /// The method: friction shrinks the footstep search region, scores slopes against the
+    /// friction cone and reduces the CoM motion.
+    #[default]
+    FrictionAware,
+    /// The paper's baseline: the same stack with friction left out of footstep and body-pose
+    /// planning (the MPC keeps the true friction cone).
+    Baseline,
+}
+
+/// Where the body state comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum StateSourceKind {
+    /// The Kalman filter on IMU, encoders and leg kinematics (the default).
+    #[default]
+    Estimator,
+    /// The simulator's ground truth (ablations only).
+    GroundTruth,
+}
+
+/// Everything the robot stack is configured by.
+#[derive(Clone, Debug)]
+pub struct RobotConfig {
+    /// Terrain perception. Default [`PerceptionConfig::default`] (shoulders set from the URDF).
+    pub perception: PerceptionConfig,
+    /// Footstep planner. Default [`FootstepConfig::default`].
+    pub footstep: FootstepConfig,
+    /// Body pose planner. Default [`BodyPoseConfig::default`].
+    pub body_pose: BodyPoseConfig,
+    /// Crawl timing. Default [`CrawlTiming::default`].
+    pub gait: CrawlTiming,
+    /// MPC. Default [`MpcConfig::default`].
+    pub mpc: MpcConfig,
+    /// Joint PD and feed-forward. Default [`JointControlConfig::default`].
+    pub joint: JointControlConfig,
+    /// Goal acceptance. Default [`GoalPolicy::default`].
+    pub goal_policy: GoalPolicy,
+    /// Planner variant. Default friction-aware.
+    pub planner: PlannerKind,
+    /// State source. Default the estimator.
+    pub state_source: StateSourceKind,
+    /// Ground friction coefficient used by the planners and the MPC's cones. Default 0.4.
+    pub mu: f64,
+    /// MPC rate, Hz (at most the control rate). Default 50.
+    pub mpc_rate_hz: f64,
+    /// Forward advance of each foot per gait cycle, m. Default 0.20.
+    pub stride_m: f64,
+    /// Swing apex above the highest of lift-off, touchdown and the terrain between, m.
+    /// Default 0.06.
+    pub swing_clearance_m: f64,
+    /// The swing ends this far below the foothold, so the foot reaches the ground despite
+    /// tracking error, m. Default 0.01.
+    pub touchdown_depth_m: f64,
+    /// The goal counts as reached within this horizontal distance, m. Default 0.05.
+    pub goal_tolerance_m: f64,
+    /// Period of Health reports, s. Default 1.
+    pub health_period_s: f64,
+    /// Period of RobotState reports, s. Default 0.02 (50 Hz).
+    pub state_period_s: f64,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        RobotConfig {
+            perception: PerceptionConfig::default(),
+            footstep: FootstepConfig::default(),
+            body_pose: BodyPoseConfig::default(),
+            gait: CrawlTiming::default(),
+            mpc: MpcConfig::default(),
+            joint: JointControlConfig::default(),
+            goal_policy: GoalPolicy::default(),
+            planner: PlannerKind::default(),
+            state_source: StateSourceKind::default(),
+            mu: 0.4,
+            mpc_rate_hz: 50.0,
+            stride_m: 0.20,
+            swing_clearance_m: 0.06,
+            touchdown_depth_m: 0.01,
+            goal_tolerance_m: 0.05,
+            health_period_s: 1.0,
+            state_period_s: 0.02,
+        }
+    }
+}
+
+/// A setting out of range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("robot config: {field} {reason}")]
+pub struct RobotConfigError {
+    /// The field.
+    pub field: &'static str,
+    /// What is wrong.
+    pub reason: &'static str,
+}
+
+impl RobotConfig {
+    /// Checks the stack-level fields (each sub-config validates itself when built).
+    pub fn validate(&self) -> Result<(), RobotConfigError> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let checks = [
+            ("mu", positive(self.mu)),
+            ("mpc_rate_hz", positive(self.mpc_rate_hz)),
+            ("stride_m", self.stride_m.is_finite() && self.stride_m >= 0.0),
+            ("swing_clearance_m", positive(self.swing_clearance_m)),
+            ("goal_tolerance_m", positive(self.goal_tolerance_m)),
+            ("touchdown_depth_m", self.touchdown_depth_m.is_finite() && self.touchdown_depth_m >= 0.0),
+            ("health_period_s", positive(self.health_period_s)),
+            ("state_period_s", positive(self.state_period_s)),
+            ("gait.shift_s", positive(self.gait.shift_s)),
+            ("gait.swing_s", positive(self.gait.swing_s)),
+        ];
+        match checks.iter().find(|(_, ok)| !ok) {
+            Some((field, _)) => Err(RobotConfigError {
+                field,
+                reason: "must be a positive finite number",
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// This config with the planner flags set for `planner`.
+    pub fn with_planner(mut self, planner: PlannerKind) -> Self {
+        self.planner = planner;
+        let aware = planner == PlannerKind::FrictionAware;
+        self.footstep.friction_aware = aware;
+        self.body_pose.friction_aware = aware;
+        self
+    }
+}

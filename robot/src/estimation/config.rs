@@ -1,0 +1,175 @@
+//! Settings of the state estimator, with documented defaults and validation, and its errors.
+
+use thiserror::Error;
+
+/// Settings of [`StateEstimator`](super::StateEstimator): noise terms of the linear Kalman filter
+/// (Bledt et al. 2018) and the contact bookkeeping.
+///
+/// Process noises are white-noise densities: over a step of `dt_s` a term `sigma` adds
+/// `sigma^2 * dt_s` to the variance. Measurement noises are standard deviations of one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimatorConfig {
+    /// Gravitational acceleration along world -z, m/s^2. Default 9.81 (the simulator's).
+    pub gravity_mps2: f64,
+    /// Body position random walk beyond `v dt`, m/sqrt(s). Default 0.002.
+    pub body_position_noise_m_per_sqrt_s: f64,
+    /// Acceleration noise driving the body velocity (accelerometer noise, unmodelled bias and
+    /// orientation error times gravity), m/s^2/sqrt(Hz). Default 0.1.
+    pub acceleration_noise_mps2_per_sqrt_hz: f64,
+    /// Random walk of a foot in contact (how much it may slip), m/sqrt(s). Default 0.002.
+    pub stance_foot_noise_m_per_sqrt_s: f64,
+    /// Random walk of a foot in swing or just touching down, m/sqrt(s). Default 10 (the foot
+    /// state then follows the leg kinematics and anchors nothing).
+    pub swing_foot_noise_m_per_sqrt_s: f64,
+    /// Leg kinematics measurement `p_foot - p_body = R foot_in_body(q)`, per axis, m. Default
+    /// 0.004 (encoder noise, orientation error times the leg length, foot rolling, link
+    /// tolerances; of 0.001, 0.002 and 0.004 the last gave the smallest errors standing and on
+    /// the synthetic crawl of the tests).
+    pub foot_position_noise_m: f64,
+    /// Leg odometry measurement `v_body = -R (J qd + w x foot_in_body)` of a stance foot, per
+    /// axis, m/s. Default 0.05 (joint rate noise times the leg length, small foot motion).
+    pub foot_velocity_noise_mps: f64,
+    /// Foot height measurement `p_foot_z = terrain height` of a stance foot, m. Default 0.002.
+    pub foot_height_noise_m: f64,
+    /// When no terrain height is given for a stance foot, hold the foot's estimated height at
+    /// touchdown as its height measurement. Default true (keeps body z from drifting in stance).
+    pub hold_touchdown_height: bool,
+    /// After a touchdown, treat the foot as still swinging for this long, s (its foot state
+    /// settles on the kinematics and its velocity is not trusted). The touchdown step itself is
+    /// always treated so. Default 0.02 (ten steps at 500 Hz).
+    pub touchdown_settle_s: f64,
+    /// Initial standard deviation of the body position, m. Default 0.01.
+    pub initial_position_std_m: f64,
+    /// Initial standard deviation of the body velocity, m/s. Default 0.05.
+    pub initial_velocity_std_mps: f64,
+    /// Initial standard deviation of each foot position relative to the body, m. Default 0.01.
+    pub initial_foot_std_m: f64,
+    /// Longest step accepted, s; a longer gap is rejected, not integrated. Default 0.1.
+    pub max_dt_s: f64,
+}
+
+impl Default for EstimatorConfig {
+    fn default() -> Self {
+        EstimatorConfig {
+            gravity_mps2: 9.81,
+            body_position_noise_m_per_sqrt_s: 0.002,
+            acceleration_noise_mps2_per_sqrt_hz: 0.1,
+            stance_foot_noise_m_per_sqrt_s: 0.002,
+            swing_foot_noise_m_per_sqrt_s: 10.0,
+            foot_position_noise_m: 0.004,
+            foot_velocity_noise_mps: 0.05,
+            foot_height_noise_m: 0.002,
+            hold_touchdown_height: true,
+            touchdown_settle_s: 0.02,
+            initial_position_std_m: 0.01,
+            initial_velocity_std_mps: 0.05,
+            initial_foot_std_m: 0.01,
+            max_dt_s: 0.1,
+        }
+    }
+}
+
+/// Why the estimator cannot be built, reset or stepped. A rejected step leaves the state as it
+/// was: the caller keeps the previous estimate, counts the rejection and decides what to do.
+#[derive(Debug, Error, PartialEq)]
+pub enum EstimatorError {
+    /// A setting out of its range.
+    #[error("invalid estimator setting `{field}`: {reason}")]
+    InvalidConfig {
+        /// The field's name.
+        field: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The step length is not positive and finite.
+    #[error("step length {dt_s} s must be positive and finite")]
+    InvalidDt {
+        /// The step length given, s.
+        dt_s: f64,
+    },
+    /// The step length exceeds [`EstimatorConfig::max_dt_s`].
+    #[error("step length {dt_s} s exceeds the largest accepted {max_dt_s} s")]
+    DtTooLarge {
+        /// The step length given, s.
+        dt_s: f64,
+        /// The limit, s.
+        max_dt_s: f64,
+    },
+    /// NaN or infinity in an input.
+    #[error("non-finite {0} in the estimator input")]
+    NonFiniteInput(&'static str),
+    /// The orientation quaternion is far from unit length.
+    #[error("orientation quaternion has norm {norm}, not 1")]
+    NonUnitOrientation {
+        /// Its norm.
+        norm: f64,
+    },
+    /// `update` was called before `reset`.
+    #[error("the estimator has not been reset to an initial pose")]
+    NotReset,
+    /// The filter's innovation covariance was not positive definite or its result not finite:
+    /// the step was dropped.
+    #[error("numerical failure in the Kalman update: {0}")]
+    Numerical(&'static str),
+}
+
+impl EstimatorConfig {
+    /// Check every field; called by [`StateEstimator::new`](super::StateEstimator::new).
+    pub fn validate(&self) -> Result<(), EstimatorError> {
+        let positive = [
+            ("gravity_mps2", self.gravity_mps2),
+            (
+                "acceleration_noise_mps2_per_sqrt_hz",
+                self.acceleration_noise_mps2_per_sqrt_hz,
+            ),
+            (
+                "swing_foot_noise_m_per_sqrt_s",
+                self.swing_foot_noise_m_per_sqrt_s,
+            ),
+            ("foot_position_noise_m", self.foot_position_noise_m),
+            ("foot_velocity_noise_mps", self.foot_velocity_noise_mps),
+            ("foot_height_noise_m", self.foot_height_noise_m),
+            ("initial_position_std_m", self.initial_position_std_m),
+            ("initial_velocity_std_mps", self.initial_velocity_std_mps),
+            ("initial_foot_std_m", self.initial_foot_std_m),
+            ("max_dt_s", self.max_dt_s),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(EstimatorError::InvalidConfig {
+                    field,
+                    reason: format!("{value} must be positive and finite"),
+                });
+            }
+        }
+        let non_negative = [
+            (
+                "body_position_noise_m_per_sqrt_s",
+                self.body_position_noise_m_per_sqrt_s,
+            ),
+            (
+                "stance_foot_noise_m_per_sqrt_s",
+                self.stance_foot_noise_m_per_sqrt_s,
+            ),
+            ("touchdown_settle_s", self.touchdown_settle_s),
+        ];
+        for (field, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(EstimatorError::InvalidConfig {
+                    field,
+                    reason: format!("{value} must be finite and >= 0"),
+                });
+            }
+        }
+        if self.swing_foot_noise_m_per_sqrt_s < self.stance_foot_noise_m_per_sqrt_s {
+            return Err(EstimatorError::InvalidConfig {
+                field: "swing_foot_noise_m_per_sqrt_s",
+                reason: format!(
+                    "{} must be at least stance_foot_noise_m_per_sqrt_s {}",
+                    self.swing_foot_noise_m_per_sqrt_s, self.stance_foot_noise_m_per_sqrt_s
+                ),
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,345 @@
+//! Standing still, bad inputs, wire conversions and contact detection.
+
+use foothold_protocol::{GroundTruth, ImuSample, JointState, Pose, StateSource, Twist};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use super::*;
+use crate::kinematics::QuadrupedModel;
+
+fn canine() -> QuadrupedModel {
+    QuadrupedModel::canine().expect("the built-in canine URDF loads")
+}
+
+/// The nominal stance: body at the height that puts the nominal feet on z = 0, level.
+fn standing_pose(model: &QuadrupedModel) -> (Isometry3<f64>, [[f64; 3]; 4]) {
+    let q = model.nominal_q();
+    let mean_foot_z = model
+        .legs()
+        .iter()
+        .zip(&q)
+        .map(|(leg, q)| leg.foot_in_body(q).z)
+        .sum::<f64>()
+        / 4.0;
+    (Isometry3::translation(0.0, 0.0, -mean_foot_z), q)
+}
+
+fn resting_input(q: [[f64; 3]; 4]) -> EstimatorInput {
+    EstimatorInput {
+        dt_s: 0.002,
+        world_from_body: UnitQuaternion::identity(),
+        angular_velocity_in_body_radps: Vector3::zeros(),
+        specific_force_in_body_mps2: Vector3::new(0.0, 0.0, 9.81),
+        q_rad: q,
+        qd_radps: [[0.0; 3]; 4],
+        contact: [true; 4],
+        contact_z_m: [None; 4],
+    }
+}
+
+fn noise(rng: &mut ChaCha8Rng, std: f64) -> f64 {
+    Normal::new(0.0, std).expect("positive std").sample(rng)
+}
+
+fn noise3(rng: &mut ChaCha8Rng, std: f64) -> Vector3<f64> {
+    Vector3::new(noise(rng, std), noise(rng, std), noise(rng, std))
+}
+
+/// Worst position error (m) and speed (m/s) standing still for 10 s at 500 Hz.
+pub(super) fn stand(config: EstimatorConfig, seed: u64) -> (f64, f64) {
+    let model = canine();
+    let (world_from_body, q) = standing_pose(&model);
+    let mut estimator = StateEstimator::new(config, &model).expect("valid");
+    estimator.reset(world_from_body, &q).expect("finite");
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // Noise about twice the simulator's defaults, plus an accelerometer bias the filter does not
+    // model: leg odometry must hold the velocity, the feet the position.
+    let bias_mps2 = Vector3::new(0.05, -0.03, 0.08);
+    let mut worst_position_m: f64 = 0.0;
+    let mut worst_velocity_mps: f64 = 0.0;
+    for _ in 0..5000 {
+        // The body stays level; the AHRS reports it with noise, the accelerometer reads
+        // gravity with noise and bias.
+        let mut input = resting_input(q);
+        input.world_from_body = UnitQuaternion::from_scaled_axis(noise3(&mut rng, 0.002));
+        input.angular_velocity_in_body_radps = noise3(&mut rng, 0.005);
+        input.specific_force_in_body_mps2 =
+            Vector3::new(0.0, 0.0, 9.81) + bias_mps2 + noise3(&mut rng, 0.05);
+        for (leg_q, leg_qd) in input.q_rad.iter_mut().zip(input.qd_radps.iter_mut()) {
+            for j in 0..3 {
+                leg_q[j] += noise(&mut rng, 2e-4);
+                leg_qd[j] += noise(&mut rng, 0.02);
+            }
+        }
+        let state = estimator.update(&input).expect("valid input");
+        let error = state.world_from_body.translation.vector - world_from_body.translation.vector;
+        worst_position_m = worst_position_m.max(error.norm());
+        worst_velocity_mps = worst_velocity_mps.max(state.linear_velocity_in_world_mps.norm());
+        let p = estimator.covariance();
+        assert_eq!(*p, p.transpose(), "covariance stays exactly symmetric");
+    }
+    assert_eq!(estimator.rejected_steps(), 0);
+    (worst_position_m, worst_velocity_mps)
+}
+
+#[test]
+fn standing_still_drifts_under_one_mm_in_ten_seconds_with_noisy_imu() {
+    let (worst_position_m, worst_velocity_mps) = stand(EstimatorConfig::default(), 7);
+    println!(
+        "standing 10 s: worst position error {:.3} mm, worst speed {:.2} mm/s",
+        worst_position_m * 1e3,
+        worst_velocity_mps * 1e3
+    );
+    // The bound is 1 mm over 10 s. The feet anchor the position: what is left is the
+    // kinematic noise (~0.6 mm per sample: 2 mrad AHRS noise x ~0.3 m lever, encoder noise
+    // 2e-4 rad x 0.3 m) averaged over thousands of samples, plus the small share of the
+    // unmodelled bias the feet absorb. Measured 0.44 mm worst over the run (seed 7).
+    assert!(worst_position_m < 1e-3, "{worst_position_m} m");
+    // Leg odometry averages 0.02 rad/s rate noise x ~0.3 m over four legs at 500 Hz: a few mm/s
+    // at worst (measured 5.3 mm/s peak), the bias adds well under 1 mm/s.
+    assert!(worst_velocity_mps < 0.01, "{worst_velocity_mps} m/s");
+}
+
+#[test]
+fn bad_inputs_leave_the_state_unchanged_and_say_why() {
+    let model = canine();
+    let (world_from_body, q) = standing_pose(&model);
+    let mut estimator = StateEstimator::new(EstimatorConfig::default(), &model).expect("valid");
+    assert_eq!(
+        estimator.update(&resting_input(q)).err(),
+        Some(EstimatorError::NotReset)
+    );
+    estimator.reset(world_from_body, &q).expect("finite");
+    for _ in 0..10 {
+        estimator.update(&resting_input(q)).expect("valid");
+    }
+    let state_before = *estimator.state();
+    let covariance_before = *estimator.covariance();
+
+    let mut cases: Vec<(EstimatorInput, EstimatorError)> = Vec::new();
+    for dt_s in [0.0, -0.002, f64::NAN, f64::INFINITY] {
+        let mut input = resting_input(q);
+        input.dt_s = dt_s;
+        cases.push((input, EstimatorError::InvalidDt { dt_s }));
+    }
+    let mut input = resting_input(q);
+    input.dt_s = 0.5;
+    cases.push((
+        input,
+        EstimatorError::DtTooLarge {
+            dt_s: 0.5,
+            max_dt_s: 0.1,
+        },
+    ));
+    let mut input = resting_input(q);
+    input.specific_force_in_body_mps2.y = f64::NAN;
+    cases.push((input, EstimatorError::NonFiniteInput("specific force")));
+    let mut input = resting_input(q);
+    input.angular_velocity_in_body_radps.z = f64::INFINITY;
+    cases.push((input, EstimatorError::NonFiniteInput("angular velocity")));
+    let mut input = resting_input(q);
+    input.world_from_body =
+        UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(f64::NAN, 0.0, 0.0, 0.0));
+    cases.push((input, EstimatorError::NonFiniteInput("orientation")));
+    let mut input = resting_input(q);
+    input.q_rad[2][1] = f64::NAN;
+    cases.push((input, EstimatorError::NonFiniteInput("joint angle")));
+    let mut input = resting_input(q);
+    input.qd_radps[3][0] = f64::NEG_INFINITY;
+    cases.push((input, EstimatorError::NonFiniteInput("joint rate")));
+    let mut input = resting_input(q);
+    input.contact_z_m[0] = Some(f64::NAN);
+    cases.push((input, EstimatorError::NonFiniteInput("contact height")));
+
+    let n_cases = cases.len() as u64;
+    for (input, expected) in cases {
+        let got = estimator.update(&input).err();
+        // NaN != NaN: compare the variant through its message for the NaN step length.
+        assert_eq!(
+            got.as_ref().map(|e| e.to_string()),
+            Some(expected.to_string())
+        );
+        assert_eq!(*estimator.state(), state_before);
+        assert_eq!(*estimator.covariance(), covariance_before);
+    }
+    assert_eq!(
+        estimator.rejected_steps(),
+        n_cases + 1,
+        "the NotReset step counts too"
+    );
+    assert!(estimator.update(&resting_input(q)).is_ok());
+    assert!(
+        estimator
+            .reset(Isometry3::translation(f64::NAN, 0.0, 0.0), &q)
+            .is_err()
+    );
+}
+
+#[test]
+fn config_validation_names_the_bad_field() {
+    let config = EstimatorConfig {
+        foot_velocity_noise_mps: -1.0,
+        ..EstimatorConfig::default()
+    };
+    assert!(matches!(
+        config.validate(),
+        Err(EstimatorError::InvalidConfig {
+            field: "foot_velocity_noise_mps",
+            ..
+        })
+    ));
+    let config = EstimatorConfig {
+        swing_foot_noise_m_per_sqrt_s: 0.001,
+        ..EstimatorConfig::default()
+    };
+    assert!(config.validate().is_err());
+    assert!(StateEstimator::new(config, &canine()).is_err());
+    assert!(EstimatorConfig::default().validate().is_ok());
+    assert!(ContactConfig::default().validate().is_ok());
+}
+
+fn joint_state(model: &QuadrupedModel, q: &[[f64; 3]; 4]) -> JointState {
+    let mut joints = JointState::default();
+    // Reverse order, and an extra joint the model does not know: matching is by name.
+    for (l, names) in model.joint_names().iter().enumerate().rev() {
+        for (j, name) in names.iter().enumerate().rev() {
+            joints.names.push((*name).to_owned());
+            joints.position_rad.push(q[l][j]);
+            joints.velocity_radps.push(0.1 * (l * 3 + j) as f64);
+            joints.effort_nm.push(-(l as f64));
+        }
+    }
+    joints.names.push("sensor_mast".to_owned());
+    joints.position_rad.push(f64::NAN);
+    joints.velocity_radps.push(0.0);
+    joints.effort_nm.push(0.0);
+    joints
+}
+
+#[test]
+fn wire_messages_become_input_by_joint_name() {
+    let model = canine();
+    let (_, q) = standing_pose(&model);
+    let half_turn = std::f64::consts::FRAC_1_SQRT_2;
+    let imu = ImuSample {
+        orientation_xyzw: [0.0, 0.0, half_turn, half_turn],
+        angular_velocity_radps: [0.1, 0.2, 0.3],
+        linear_acceleration_mps2: [0.0, 0.0, 9.81],
+        ..ImuSample::default()
+    };
+    let joints = joint_state(&model, &q);
+    let input = EstimatorInput::from_messages(&model, &imu, &joints, 0.002, [true; 4], [None; 4])
+        .expect("complete messages");
+    assert_eq!(input.q_rad, q);
+    assert_eq!(input.qd_radps[2][1], 0.1 * 7.0);
+    assert!((input.world_from_body.angle() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    assert_eq!(
+        input.angular_velocity_in_body_radps,
+        Vector3::new(0.1, 0.2, 0.3)
+    );
+    let readings = JointReadings::from_joint_state(&model, &joints).expect("complete");
+    assert_eq!(readings.effort_nm.map(|e| e[3][0]), Some(-3.0));
+
+    let mut missing = joints.clone();
+    let gone = missing.names.remove(0);
+    missing.position_rad.remove(0);
+    missing.velocity_radps.remove(0);
+    missing.effort_nm.remove(0);
+    assert_eq!(
+        JointReadings::from_joint_state(&model, &missing),
+        Err(InputError::MissingJoint(gone))
+    );
+
+    let mut nan = joints.clone();
+    nan.velocity_radps[4] = f64::NAN;
+    assert!(matches!(
+        JointReadings::from_joint_state(&model, &nan),
+        Err(InputError::NonFiniteJoint {
+            what: "velocity",
+            ..
+        })
+    ));
+
+    let mut short = joints.clone();
+    short.velocity_radps.pop();
+    assert!(matches!(
+        JointReadings::from_joint_state(&model, &short),
+        Err(InputError::LengthMismatch { .. })
+    ));
+
+    let mut no_effort = joints;
+    no_effort.effort_nm.clear();
+    let readings = JointReadings::from_joint_state(&model, &no_effort).expect("efforts optional");
+    assert_eq!(readings.effort_nm, None);
+
+    let mut bad_imu = imu.clone();
+    bad_imu.linear_acceleration_mps2[0] = f64::NAN;
+    assert_eq!(
+        ImuReading::from_imu_sample(&bad_imu),
+        Err(InputError::NonFinite("IMU specific force"))
+    );
+    bad_imu.orientation_xyzw = [0.0; 4];
+    assert!(matches!(
+        ImuReading::from_imu_sample(&bad_imu),
+        Err(InputError::NonUnitOrientation { .. })
+    ));
+}
+
+#[test]
+fn ground_truth_becomes_a_body_state_and_back() {
+    let truth = GroundTruth {
+        world_from_body: Pose {
+            translation_m: [1.0, 2.0, 0.4],
+            rotation_xyzw: [0.0, 0.0, 0.0, 1.0],
+        },
+        twist_in_world: Twist {
+            linear_mps: [0.1, 0.0, 0.0],
+            angular_radps: [0.0, 0.0, 0.2],
+        },
+        contacts: [true, false, true, true],
+        foot_in_world_m: [
+            [1.2, 2.1, 0.0],
+            [1.2, 1.9, 0.05],
+            [0.8, 2.1, 0.0],
+            [0.8, 1.9, 0.0],
+        ],
+        ..GroundTruth::default()
+    };
+    let state = BodyState::from_ground_truth(&truth).expect("finite");
+    assert_eq!(
+        state.world_from_body,
+        Isometry3::from_parts(Translation3::new(1.0, 2.0, 0.4), UnitQuaternion::identity())
+    );
+    assert_eq!(state.feet_in_world_m[1], Vector3::new(1.2, 1.9, 0.05));
+    assert_eq!(state.angular_velocity_in_world_radps.z, 0.2);
+    assert_eq!(state.contact, truth.contacts);
+    let wire = state.to_robot_state(Default::default(), StateSource::GroundTruth);
+    assert_eq!(wire.world_from_body, truth.world_from_body);
+    assert_eq!(wire.twist_in_world, truth.twist_in_world);
+
+    let mut broken = truth;
+    broken.foot_in_world_m[2][2] = f64::NAN;
+    assert!(BodyState::from_ground_truth(&broken).is_err());
+}
+
+#[test]
+fn contact_needs_the_plan_and_a_supporting_force() {
+    let model = canine();
+    let (_, q) = standing_pose(&model);
+    let detector = ContactEstimator::new(ContactConfig::default(), &model).expect("valid");
+    // Each foot carries a quarter of 18 kg: tau = -J^T f (the joint controller's convention).
+    let grf_in_body_n = Vector3::new(0.0, 0.0, 18.0 * 9.81 / 4.0);
+    let mut effort = [[0.0; 3]; 4];
+    for (leg, kinematics) in model.legs().iter().enumerate() {
+        let tau = -(kinematics.jacobian(&q[leg]).transpose() * grf_in_body_n);
+        effort[leg] = tau.into();
+    }
+    effort[1] = [0.0; 3]; // RF unloaded
+    let planned = [true, true, true, false]; // RB planned in swing
+    let estimate = detector.estimate(&UnitQuaternion::identity(), &q, &effort, planned);
+    assert_eq!(estimate.contact, [true, false, true, false]);
+    let normal_n = estimate.normal_force_n[0].expect("regular leg");
+    assert!((normal_n - 18.0 * 9.81 / 4.0).abs() < 1e-9, "{normal_n}");
+}

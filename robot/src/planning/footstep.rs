@@ -1,0 +1,233 @@
+//! Footstep planning (the paper's Eq. 1-2): score the safe height-map cells around a leg's nominal
+//! foothold and pick the best.
+//!
+//! `score = w_frict * c_frict + w_kin * c_kin + w_dist * c_dist + w_edge * c_edge`, each term in
+//! `[0, 1]`:
+//! - `c_frict`: how far inside the friction cone the cell's slope is, `1 - tan(tilt) / mu`; a
+//!   slope steeper than the cone (`tan(tilt) >= mu`) is never chosen. Friction also sets the
+//!   search region: its radius shrinks linearly from `search_radius_max_m` at `mu_ref` to
+//!   `search_radius_min_m` at `mu = 0`, so on slippery ground the feet stay close to the nominal
+//!   stance where the legs push most vertically.
+//! - `c_kin`: reach margin from the planned body pose: 1 while the hip-to-foot distance is
+//!   within `comfortable_extension` of the leg's reach, falling linearly to 0 at full reach
+//!   (no candidate beyond it); the winner is then checked by inverse kinematics.
+//! - `c_dist`: `1 - d / r` with `d` the distance to the nominal foothold and `r` the radius.
+//! - `c_edge`: `min(distance_to_edge / edge_distance_ref_m, 1)` from the eroded map.
+//!
+//! The `baseline` planner is the same with friction left out: a fixed radius and `c_frict = 1`
+//! wherever the slope is standable.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+
+use crate::kinematics::{IkConfig, LegKinematics};
+use crate::perception::TerrainOutput;
+
+/// Weights and search region of the footstep planner.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FootstepConfig {
+    /// Weight of the friction term. Default 10.
+    pub w_frict: f64,
+    /// Weight of the kinematic term. Default 10.
+    pub w_kin: f64,
+    /// Weight of the distance-to-nominal term. Default 1.
+    pub w_dist: f64,
+    /// Weight of the edge-distance term. Default 1.
+    pub w_edge: f64,
+    /// Search radius at `mu >= mu_ref` (and always for the baseline), m. Default 0.10.
+    pub search_radius_max_m: f64,
+    /// Search radius at `mu = 0`, m. Default 0.04.
+    pub search_radius_min_m: f64,
+    /// Friction at and above which the full radius is used. Default 0.8.
+    pub mu_ref: f64,
+    /// Distance to an edge that earns the full edge score, m. Default 0.06.
+    pub edge_distance_ref_m: f64,
+    /// Steepest cell slope ever stepped on, rad (also for the baseline). Default 0.35 (20 deg).
+    pub max_slope_rad: f64,
+    /// Fraction of the leg's reach up to which the kinematic score is full. Default 0.85.
+    pub comfortable_extension: f64,
+    /// Include friction (the method) or leave it out (the baseline). Default true.
+    pub friction_aware: bool,
+}
+
+impl Default for FootstepConfig {
+    fn default() -> Self {
+        FootstepConfig {
+            w_frict: 10.0,
+            w_kin: 10.0,
+            w_dist: 1.0,
+            w_edge: 1.0,
+            search_radius_max_m: 0.10,
+            search_radius_min_m: 0.04,
+            mu_ref: 0.8,
+            edge_distance_ref_m: 0.06,
+            max_slope_rad: 0.35,
+            comfortable_extension: 0.85,
+            friction_aware: true,
+        }
+    }
+}
+
+impl FootstepConfig {
+    /// The search radius at friction `mu`, m.
+    pub fn search_radius_m(&self, mu: f64) -> f64 {
+        if !self.friction_aware {
+            return self.search_radius_max_m;
+        }
+        let t = if mu.is_finite() && self.mu_ref > 0.0 {
+            (mu / self.mu_ref).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        self.search_radius_min_m + (self.search_radius_max_m - self.search_radius_min_m) * t
+    }
+}
+
+/// One scored cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    /// Cell centre at the cell's height, world frame, m.
+    pub position_in_world: Vector3<f64>,
+    /// Weighted score.
+    pub score: f64,
+}
+
+/// Why no foothold was chosen: the leg is not lifted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum NoFoothold {
+    /// The nominal foothold is off the height map.
+    #[error("the nominal foothold is off the height map")]
+    OffMap,
+    /// No safe cell (plane interior, standable slope) in the search region.
+    #[error("no safe cell in the search region")]
+    NoSafeCell,
+    /// Safe cells exist but none is reachable from the planned body pose.
+    #[error("no safe cell is reachable from the planned body pose")]
+    Unreachable,
+}
+
+/// What the planner needs to choose one leg's foothold.
+#[derive(Clone, Copy, Debug)]
+pub struct FootstepQuery<'a> {
+    /// The perception output (height map, normals, safe cells, distance to edges).
+    pub terrain: &'a TerrainOutput,
+    /// The leg's kinematics.
+    pub leg: &'a LegKinematics,
+    /// The body pose the foot must be reachable from (the planned pose at touchdown).
+    pub world_from_body: &'a Isometry3<f64>,
+    /// The nominal foothold's x, y, world frame, m.
+    pub nominal_xy_in_world: [f64; 2],
+    /// Ground friction coefficient.
+    pub mu: f64,
+}
+
+/// Picks the best foothold for `query`; every scored candidate is written to `candidates`
+/// (cleared first; reuse the vector across calls).
+pub fn plan_foothold(
+    config: &FootstepConfig,
+    query: &FootstepQuery<'_>,
+    candidates: &mut Vec<Candidate>,
+) -> Result<Candidate, NoFoothold> {
+    candidates.clear();
+    let terrain = query.terrain;
+    let g = &terrain.geometry;
+    let radius = config.search_radius_m(query.mu);
+    let [nx, ny] = terrain
+        .world_from_grid
+        .grid_from_world_xy(query.nominal_xy_in_world);
+    if g.cell_at(nx, ny).is_none() {
+        return Err(NoFoothold::OffMap);
+    }
+    let res = g.resolution_m;
+    let (half_x, half_y) = (0.5 * g.length_x_m(), 0.5 * g.length_y_m());
+    let range = |centre: f64, half: f64, n: usize| {
+        let lo = ((centre - radius + half) / res).floor().max(0.0);
+        let hi = ((centre + radius + half) / res).floor().min(n as f64 - 1.0);
+        if lo <= hi { lo as usize..hi as usize + 1 } else { 0..0 }
+    };
+    let body_from_world = query.world_from_body.inverse();
+    let hip = query.leg.hip_in_body();
+    let reach = query.leg.max_reach_m().max(1e-6);
+    let cos_max_slope = config.max_slope_rad.cos();
+    let mut any_safe = false;
+    for row in range(nx, half_x, g.rows) {
+        for col in range(ny, half_y, g.cols) {
+            let [x, y] = g.cell_centre_m(row, col);
+            let d = (x - nx).hypot(y - ny);
+            let i = g.index(row, col);
+            if d > radius || !terrain.safe[i] || !terrain.valid[i] {
+                continue;
+            }
+            let [_, _, nz] = terrain.normals[i];
+            let nz = f64::from(nz);
+            if !(nz.is_finite() && nz >= cos_max_slope) {
+                continue;
+            }
+            let tan_tilt = (1.0 - nz * nz).max(0.0).sqrt() / nz;
+            let c_frict = if config.friction_aware {
+                if tan_tilt >= query.mu {
+                    continue; // outside the friction cone: the foot would slide
+                }
+                1.0 - tan_tilt / query.mu
+            } else {
+                1.0
+            };
+            any_safe = true;
+            let [wx, wy] = terrain.world_from_grid.world_from_grid_xy([x, y]);
+            let position_in_world = Vector3::new(wx, wy, f64::from(terrain.heights_m[i]));
+            let foot_in_body = body_from_world * Point3::from(position_in_world);
+            let extension = (foot_in_body.coords - hip).norm() / reach;
+            if !extension.is_finite() || extension >= 1.0 {
+                continue;
+            }
+            let comfortable = config.comfortable_extension;
+            let c_kin = (1.0 - (extension - comfortable).max(0.0) / (1.0 - comfortable)).max(0.0);
+            let c_dist = 1.0 - d / radius.max(1e-9);
+            let c_edge = (f64::from(terrain.distance_to_edge_m[i])
+                / config.edge_distance_ref_m.max(1e-9))
+            .clamp(0.0, 1.0);
+            let score = config.w_frict * c_frict
+                + config.w_kin * c_kin
+                + config.w_dist * c_dist
+                + config.w_edge * c_edge;
+            candidates.push(Candidate {
+                position_in_world,
+                score,
+            });
+        }
+    }
+    if !any_safe {
+        return Err(NoFoothold::NoSafeCell);
+    }
+    // Best first; the winner must pass inverse kinematics (checked in score order, at most a
+    // few times: the kinematic term already ranks unreachable cells last).
+    let ik = IkConfig {
+        global_search: false,
+        ..IkConfig::default()
+    };
+    let mut order: [usize; 8] = [usize::MAX; 8];
+    for (slot, best) in order.iter_mut().zip(top_k(candidates)) {
+        *slot = best;
+    }
+    for &i in order.iter().filter(|&&i| i != usize::MAX) {
+        let candidate = candidates[i];
+        let foot_in_body = body_from_world * Point3::from(candidate.position_in_world);
+        if query.leg.reachability(&foot_in_body.coords, &ik).reachable {
+            return Ok(candidate);
+        }
+    }
+    Err(NoFoothold::Unreachable)
+}
+
+/// Indices of up to 8 best candidates, best first, without sorting the whole list.
+fn top_k(candidates: &[Candidate]) -> impl Iterator<Item = usize> {
+    let mut best: [(f64, usize); 8] = [(f64::NEG_INFINITY, usize::MAX); 8];
+    for (i, c) in candidates.iter().enumerate() {
+        if c.score > best[7].0 {
+            best[7] = (c.score, i);
+            best.sort_by(|a, b| b.0.total_cmp(&a.0));
+        }
+    }
+    best.into_iter()
+        .filter(|(_, i)| *i != usize::MAX)
+        .map(|(_, i)| i)
+}
