@@ -1,31 +1,212 @@
-//! Debug trace of one trial: prints ground truth every 20 ms.
+//! Debug trace of one trial: `trace [scenario] [mu] [seconds]`.
+//!
+//! Prints ground truth every 20 ms, keyframes, and the controller's estimator error every 0.1 s.
+//! Beside the controller it runs a shadow [`StateEstimator`] fed with the same sensor data and
+//! the controller's planned contacts, so the estimator can be studied while the controller walks
+//! on ground truth. Environment:
+//! - `GT=1`: the controller uses ground truth (the shadow estimator still runs);
+//! - `SEED=n`: the simulator seed;
+//! - `FROM=t0 TO=t1`: print every tick in `[t0, t1]` (errors, contacts, the swing foot);
+//! - `SHADOW=truth`: feed the shadow the simulator's contacts instead of the planned ones;
+//!   `SHADOW=force`: the planned ones confirmed by the [`ContactEstimator`] (joint torques).
 use foothold_protocol::Controller;
-use foothold_robot::controller::{RobotConfig, RobotController, StateSourceKind};
+use foothold_robot::controller::{Outgoing, RobotConfig, RobotController, StateSourceKind};
+use foothold_robot::estimation::{
+    BodyState, ContactConfig, ContactEstimator, EstimatorInput, ImuReading, JointReadings,
+    StateEstimator,
+};
 use foothold_robot::kinematics::QuadrupedModel;
 use foothold_sim::{Scenario, SimConfig, Simulation};
 
+fn env_f64(name: &str) -> Option<f64> {
+    std::env::var(name).ok().and_then(|s| s.parse().ok())
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    { let m = QuadrupedModel::canine().unwrap(); for l in m.legs() { println!("{:?} hip {:?} nominal foot {:?} reach {}", l.leg(), l.hip_in_body().as_slice(), l.foot_in_body(&l.nominal_q()).as_slice(), l.max_reach_m()); } }
     let name = args.get(1).map(String::as_str).unwrap_or("flat");
     let mu: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.8);
     let secs: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(5.0);
-    let scenario = Scenario::builtin_or_load(name).unwrap().with_friction(mu).unwrap();
+    let from_s = env_f64("FROM").unwrap_or(f64::INFINITY);
+    let to_s = env_f64("TO").unwrap_or(f64::NEG_INFINITY);
+    let shadow_mode = std::env::var("SHADOW").unwrap_or_default();
+    let mut scenario = Scenario::builtin_or_load(name)
+        .unwrap()
+        .with_friction(mu)
+        .unwrap();
+    if let Some(seed) = env_f64("SEED") {
+        scenario.seed = seed as u64;
+    }
     let mut sim = Simulation::new(&scenario, &SimConfig::default()).unwrap();
     let model = QuadrupedModel::canine().unwrap();
-    let config = RobotConfig { mu, state_source: StateSourceKind::GroundTruth, ..RobotConfig::default() };
-    let mut robot = RobotController::new(model, config).unwrap();
+    let config = RobotConfig {
+        mu,
+        state_source: if std::env::var("GT").is_ok() {
+            StateSourceKind::GroundTruth
+        } else {
+            StateSourceKind::Estimator
+        },
+        state_period_s: 0.002,
+        ..RobotConfig::default()
+    };
+    let mut shadow = StateEstimator::new(config.estimator.clone(), &model).unwrap();
+    let contact_estimator = ContactEstimator::new(ContactConfig::default(), &model).unwrap();
+    let mut robot = RobotController::new(model.clone(), config).unwrap();
     let _ = robot.control(&sim.control_input());
-    let goal = foothold_protocol::Goal { x_m: scenario.goal.x_m, y_m: scenario.goal.y_m, ..Default::default() };
+    let goal = foothold_protocol::Goal {
+        x_m: scenario.goal.x_m,
+        y_m: scenario.goal.y_m,
+        ..Default::default()
+    };
     println!("{:?}", robot.handle_goal(Ok(goal)).result);
-    let mut k = 0;
+    let mut planned = [true; 4];
+    let mut last_t: Option<f64> = None;
+    let mut max_shadow_err = 0.0f64;
+    let mut max_robot_err = 0.0f64;
+    let mut k = 0u64;
+    let mut previous_feet = sim.ground_truth().foot_in_world_m;
     while sim.sim_time_s() < secs {
+        // Shadow estimator on this tick's readings, with the planned contacts the controller
+        // will use this tick (published at the end of the previous one).
+        {
+            let input = sim.control_input();
+            let t = input.imu.header.stamp.secs();
+            let truth = input.truth;
+            let contact = match shadow_mode.as_str() {
+                "truth" => truth.contacts,
+                "force" => {
+                    let readings = JointReadings::from_joint_state(&model, input.joints).unwrap();
+                    let imu = ImuReading::from_imu_sample(input.imu).unwrap();
+                    contact_estimator
+                        .estimate(
+                            &imu.world_from_body,
+                            &readings.q_rad,
+                            &readings.effort_nm.unwrap(),
+                            planned,
+                        )
+                        .contact
+                }
+                _ => planned,
+            };
+            match last_t {
+                None => {
+                    let mut pose = BodyState::from_ground_truth(truth).unwrap().world_from_body;
+                    pose.rotation = ImuReading::from_imu_sample(input.imu)
+                        .unwrap()
+                        .world_from_body;
+                    let joints = JointReadings::from_joint_state(&model, input.joints).unwrap();
+                    shadow.reset(pose, &joints.q_rad).unwrap();
+                }
+                Some(last) if t > last => {
+                    let e = EstimatorInput::from_messages(
+                        &model,
+                        input.imu,
+                        input.joints,
+                        t - last,
+                        contact,
+                        [None; 4],
+                    )
+                    .unwrap();
+                    if let Err(err) = shadow.update(&e) {
+                        println!("  shadow rejected: {err}");
+                    }
+                }
+                _ => {}
+            }
+            let dt_print = last_t.map_or(0.002, |last| (t - last).max(1e-6));
+            last_t = Some(t);
+            let s = shadow.state();
+            let g = truth.world_from_body.translation_m;
+            let err = diff(s.world_from_body.translation.vector.as_slice(), &g);
+            max_shadow_err = max_shadow_err.max(norm(&err));
+            if t >= from_s && t <= to_s {
+                let gv = truth.twist_in_world.linear_mps;
+                let v = s.linear_velocity_in_world_mps;
+                print!(
+                    "  t={t:.3} plan={} used={} true={} err=({:+.4},{:+.4},{:+.4}) v=({:+.3},{:+.3},{:+.3}) tv=({:+.3},{:+.3},{:+.3})",
+                    bits(planned),
+                    bits(contact),
+                    bits(truth.contacts),
+                    err[0],
+                    err[1],
+                    err[2],
+                    v.x,
+                    v.y,
+                    v.z,
+                    gv[0],
+                    gv[1],
+                    gv[2]
+                );
+                for leg in 0..4 {
+                    let f = diff(s.feet_in_world_m[leg].as_slice(), &truth.foot_in_world_m[leg]);
+                    print!(" f{leg}=({:+.3},{:+.3},{:+.3})", f[0], f[1], f[2]);
+                }
+                let fz: Vec<f64> = truth
+                    .contact_force_in_world_n
+                    .iter()
+                    .map(|f| (f[2] * 10.0).round() / 10.0)
+                    .collect();
+                let readings = JointReadings::from_joint_state(&model, input.joints).unwrap();
+                let imu = ImuReading::from_imu_sample(input.imu).unwrap();
+                let fe: Vec<f64> = match readings.effort_nm {
+                    Some(effort) => contact_estimator
+                        .estimate(&imu.world_from_body, &readings.q_rad, &effort, [true; 4])
+                        .normal_force_n
+                        .iter()
+                        .map(|f| f.map_or(f64::NAN, |f| (f * 10.0).round() / 10.0))
+                        .collect(),
+                    None => vec![],
+                };
+                // Kinematic error of each leg: R fk(q) against the true foot relative to the true
+                // body, and the true foot centre's speed (m/s), for stance diagnostics.
+                let true_body = BodyState::from_ground_truth(truth).unwrap();
+                print!(" kin=");
+                for leg in 0..4 {
+                    let rel = imu.world_from_body * model.legs()[leg].foot_in_body(&readings.q_rad[leg]);
+                    let g = truth.foot_in_world_m[leg];
+                    let b = true_body.world_from_body.translation.vector;
+                    let k = [rel.x - (g[0] - b.x), rel.y - (g[1] - b.y), rel.z - (g[2] - b.z)];
+                    let d = diff(&previous_feet[leg], &g);
+                    print!("({:+.4},{:+.4},{:+.4};{:+.3},{:+.3},{:+.3})", k[0], k[1], k[2], -d[0] / dt_print, -d[1] / dt_print, -d[2] / dt_print);
+                }
+                println!(" Fz={fz:?} Fest={fe:?}");
+            }
+        }
+        previous_feet = sim.ground_truth().foot_in_world_m;
         let _ = sim.step_with(&mut robot);
         for o in robot.drain_outbox() {
             match o {
-                foothold_robot::controller::Outgoing::Keyframe(kf) => println!("  keyframe {} swing {:?} body {:?} feet {:?}", kf.index, kf.swing_leg, kf.world_from_body.translation_m, kf.footholds_in_world_m),
-                foothold_robot::controller::Outgoing::Health(h) => if !h.notes.is_empty() { println!("  health {:?}", h.notes) },
-                foothold_robot::controller::Outgoing::Forces(f) if k % 10 == 0 => println!("  grf {:?} {:?}", f.force_in_world_n.map(|v| v.map(|x| (x * 10.0).round() / 10.0)), f.source),
+                Outgoing::Keyframe(kf) => println!(
+                    "  keyframe {} swing {:?} body {:?} feet {:?}",
+                    kf.index, kf.swing_leg, kf.world_from_body.translation_m, kf.footholds_in_world_m
+                ),
+                Outgoing::Health(h) => {
+                    if !h.notes.is_empty() {
+                        println!("  health {:?}", h.notes)
+                    }
+                }
+                Outgoing::State(st) => {
+                    planned = st.contacts;
+                    let t = sim.ground_truth();
+                    let e = st.world_from_body.translation_m;
+                    let g = t.world_from_body.translation_m;
+                    let d = diff(&e, &g);
+                    max_robot_err = max_robot_err.max(norm(&d));
+                    if k % 50 == 0 {
+                        let se = shadow.state().world_from_body.translation.vector;
+                        println!(
+                            "  est err ({:.3},{:.3},{:.3}) shadow err ({:.3},{:.3},{:.3}) est v {:?} true v {:?}",
+                            d[0],
+                            d[1],
+                            d[2],
+                            se.x - g[0],
+                            se.y - g[1],
+                            se.z - g[2],
+                            st.twist_in_world.linear_mps.map(|x| (x * 1000.0).round() / 1000.0),
+                            t.twist_in_world.linear_mps.map(|x| (x * 1000.0).round() / 1000.0)
+                        );
+                    }
+                }
                 _ => {}
             }
         }
@@ -34,10 +215,42 @@ fn main() {
             let t = sim.ground_truth();
             let q = t.world_from_body.rotation_xyzw;
             let p = t.world_from_body.translation_m;
-            println!("t={:.3} p=({:.3},{:.3},{:.3}) q=({:.3},{:.3},{:.3},{:.3}) contacts={:?} fallen={}", sim.sim_time_s(), p[0], p[1], p[2], q[0], q[1], q[2], q[3], t.contacts, t.fallen);
-            if t.fallen { break; }
+            if k % 50 == 0 {
+                println!(
+                    "t={:.3} p=({:.3},{:.3},{:.3}) q=({:.3},{:.3},{:.3},{:.3}) contacts={:?} fallen={} goal={:.3}",
+                    sim.sim_time_s(),
+                    p[0],
+                    p[1],
+                    p[2],
+                    q[0],
+                    q[1],
+                    q[2],
+                    q[3],
+                    t.contacts,
+                    t.fallen,
+                    t.distance_to_goal_m
+                );
+            }
+            if t.fallen {
+                println!("fallen");
+                break;
+            }
         }
     }
+    println!(
+        "max position error: controller {max_robot_err:.4} m, shadow {max_shadow_err:.4} m; goal {:.3} m",
+        sim.ground_truth().distance_to_goal_m
+    );
 }
-#[allow(dead_code)]
-fn nominal() {}
+
+fn bits(c: [bool; 4]) -> String {
+    c.iter().map(|&b| if b { '1' } else { '0' }).collect()
+}
+
+fn diff(a: &[f64], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn norm(v: &[f64; 3]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}

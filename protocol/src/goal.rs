@@ -44,6 +44,8 @@ pub enum GoalRejection {
     Unsafe(String),
     /// The sender may not send goals.
     NotAuthorised,
+    /// The bytes were not a goal (bad JSON, wrong message, truncated...).
+    Malformed(String),
 }
 
 impl std::fmt::Display for GoalRejection {
@@ -59,6 +61,7 @@ impl std::fmt::Display for GoalRejection {
             ),
             GoalRejection::Unsafe(why) => write!(f, "unsafe: {why}"),
             GoalRejection::NotAuthorised => f.write_str("sender is not allowed to send goals"),
+            GoalRejection::Malformed(why) => write!(f, "not a goal: {why}"),
         }
     }
 }

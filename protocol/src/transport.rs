@@ -151,8 +151,10 @@ pub fn zenoh_config(
         "connect/endpoints",
         &format!("[{}]", connect.join(",")),
     )?;
-    // Peers that are not up yet are retried in the background instead of failing the open.
-    insert(&mut config, "connect/timeout_ms", "0")?;
+    // Peers that are not up yet are retried in the background instead of failing the open
+    // (an infinite timeout with exit_on_failure off spawns background connectors; a timeout of 0
+    // would try each endpoint once and never again).
+    insert(&mut config, "connect/timeout_ms", "-1")?;
     insert(&mut config, "connect/exit_on_failure", "false")?;
     insert(
         &mut config,

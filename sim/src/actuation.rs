@@ -2,8 +2,9 @@
 //!
 //! ## Torques
 //! A [`JointCommand`](foothold_protocol::JointCommand) sets, per joint, a
-//! [`JointTarget`]: position and velocity targets, gains `kp`, `kd` and a feed-forward torque.
-//! The command is held until the next one (a control tick is 2 ms by default). At **every physics
+//! [`JointTarget`](foothold_protocol::JointTarget): position and velocity targets, gains `kp`,
+//! `kd` and a feed-forward torque. The command is held until the next one (a control tick is
+//! 2 ms by default). At **every physics
 //! step** (1 ms by default) the simulator acts as the joint's motor driver: it reads the joint
 //! angle `q` and rate `qd` from the multibody's reduced coordinates and computes
 //!

@@ -4,12 +4,12 @@
 //! Contact forces are the solver's impulses of the last physics step divided by its length, read
 //! from each foot collider's contact pairs: per solver contact, a normal impulse along the
 //! manifold normal and a 2-D friction impulse in the solver's tangent basis (built from the
-//! normal exactly as rapier builds it). A foot is in contact while its normal force exceeds a
+//! normal exactly as rapier builds it). A foot is in contact while its contact force exceeds a
 //! threshold; it leaves contact only after staying below it for a release time, so a sliding
-//! foot that chatters keeps its touchdown point. Slip (counted once the spawn has settled) is the horizontal distance from that
-//! touchdown point, 0 in swing; the maximum is kept until the first fall (as the paper's
-//! Table 2 counts it). The robot has fallen when trunk roll or pitch leaves its limits or the
-//! trunk itself carries a contact force; the flag latches.
+//! foot that chatters keeps its touchdown point. Slip (counted once the spawn has settled) is
+//! the horizontal distance from that touchdown point, 0 in swing; the maximum is kept until the
+//! first fall (as the paper's Table 2 counts it). The robot has fallen when trunk roll or pitch
+//! leaves its limits or the trunk itself carries a contact force; the flag latches.
 
 use foothold_protocol::{GroundTruth, Header, Pose as WirePose, Stamp, Twist, frames};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -21,7 +21,7 @@ use crate::scenario::{InvalidField, check_positive, check_range};
 /// Contact, slip and fall detection settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TruthConfig {
-    /// A foot is in contact while its normal force exceeds this, N. Default 1.
+    /// A foot is in contact while its contact force exceeds this, N. Default 1.
     pub contact_force_threshold_n: f64,
     /// A foot leaves contact after this long below the threshold, s. Default 0.01.
     pub contact_release_s: f64,
@@ -183,9 +183,8 @@ impl GroundTruthTracker {
             truth.contact_force_in_world_n[leg] = [force.x, force.y, force.z];
             let foot = view.foot_centers_in_world_m[leg];
             truth.foot_in_world_m[leg] = foot;
-            // The normal part is the force's component along the ground normal; the solver's
-            // normal impulse is never negative, so |force| over-counts only by friction, and
-            // the vertical part is a good enough stand-in on walkable ground.
+            // The magnitude: friction never acts without a normal force, so this is zero
+            // exactly when the normal force is, on any slope or riser.
             let loaded = force.norm() > c.contact_force_threshold_n;
             let settling = t_s < c.slip_from_s;
             if loaded {

@@ -6,8 +6,9 @@
 //! where its first joint sits in the trunk frame (x > 0 front, y > 0 left), and its joints by chain
 //! order: first hip ab/adduction, second hip flexion, third knee. The foot is the sphere
 //! collision at the end of the chain. Links on fixed joints (IMU links, shoulder covers, feet) are
-//! merged into their parents first ([`crate::lumping`]). Effort limits, joint damping and joint friction come from the URDF (which
-//! `rapier3d-urdf` ignores); a joint without a positive effort limit is refused.
+//! merged into their parents first ([`crate::lumping`]). Effort limits, joint damping and joint
+//! friction come from the URDF (which `rapier3d-urdf` ignores); a joint without a positive effort
+//! limit is refused.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -169,6 +170,13 @@ impl RobotModel {
             .map_err(structure)
     }
 
+    /// The URDF with fixed joints merged: the links of
+    /// [`Simulation::link_poses_in_world`](crate::Simulation::link_poses_in_world), with their
+    /// visuals, for viewers.
+    pub fn merged_urdf(&self) -> &Robot {
+        &self.urdf
+    }
+
     /// The joint names in wire order (the order of [`foothold_protocol::JointState`]).
     pub fn joint_names(&self) -> Vec<String> {
         self.joints.iter().map(|j| j.name.clone()).collect()
@@ -215,6 +223,11 @@ impl RobotModel {
             ..UrdfLoaderOptions::default()
         };
         let mut robot = UrdfRobot::from_robot(&self.urdf, options, &self.mesh_dir);
+        let robot_link_names: Vec<String> = robot
+            .links
+            .iter()
+            .map(|l| self.urdf.links[l.urdf_link_index].name.clone())
+            .collect();
         // An empty root welded to the trunk is squeezed away and its child forced fixed: this is a
         // free-floating robot, so every link is dynamic.
         for link in &mut robot.links {
@@ -291,6 +304,10 @@ impl RobotModel {
         }
         let trunk_colliders = bodies[trunk].colliders().to_vec();
         let all_bodies = handles.links.iter().map(|l| l.body).collect();
+        let link_bodies = robot_link_names
+            .into_iter()
+            .zip(handles.links.iter().map(|l| l.body))
+            .collect();
         let feet: [FootBodies; 4] = feet
             .try_into()
             .map_err(|_| "expected four feet".to_owned())?;
@@ -301,6 +318,7 @@ impl RobotModel {
             joints,
             feet,
             all_bodies,
+            link_bodies,
         })
     }
 
@@ -342,6 +360,8 @@ pub(crate) struct RobotBodies {
     pub(crate) joints: Vec<JointBodies>,
     pub(crate) feet: [FootBodies; 4],
     pub(crate) all_bodies: Vec<RigidBodyHandle>,
+    /// Every body with its (merged) URDF link name.
+    pub(crate) link_bodies: Vec<(String, RigidBodyHandle)>,
 }
 
 /// The URDF tree, indexed.

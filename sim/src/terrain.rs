@@ -466,6 +466,7 @@ impl TerrainSpec {
 pub struct Terrain {
     boxes: Vec<TerrainBox>,
     body: RigidBodyHandle,
+    colliders: Vec<ColliderHandle>,
     /// Above every box, m (where height queries start: close, for f32 precision).
     top_m: f64,
 }
@@ -482,6 +483,7 @@ impl Terrain {
     ) -> Terrain {
         let boxes = spec.boxes(seed);
         let body = bodies.insert(RigidBodyBuilder::fixed());
+        let mut handles = Vec::with_capacity(boxes.len());
         for b in &boxes {
             let h = b.half_extents_m;
             let collider = ColliderBuilder::cuboid(h[0] as Real, h[1] as Real, h[2] as Real)
@@ -495,7 +497,7 @@ impl Terrain {
                     InteractionTestMode::And,
                 ))
                 .build();
-            colliders.insert_with_parent(collider, body, bodies);
+            handles.push(colliders.insert_with_parent(collider, body, bodies));
         }
         let top_m = boxes
             .iter()
@@ -505,12 +507,35 @@ impl Terrain {
             })
             .fold(0.0, f64::max)
             + 1.0;
-        Terrain { boxes, body, top_m }
+        Terrain {
+            boxes,
+            body,
+            colliders: handles,
+            top_m,
+        }
     }
 
     /// The boxes.
     pub fn boxes(&self) -> &[TerrainBox] {
         &self.boxes
+    }
+
+    /// A BVH over the terrain colliders only, for scene queries that must ignore the robot
+    /// (the depth sensor): built once, since the terrain never moves. Query it through
+    /// [`BroadPhaseBvh::as_query_pipeline`]; the world's broad phase would also walk the robot's
+    /// colliders around every ray's origin only to filter them out.
+    pub fn query_bvh(
+        &self,
+        colliders: &ColliderSet,
+        params: &IntegrationParameters,
+    ) -> BroadPhaseBvh {
+        let mut bvh = BroadPhaseBvh::new();
+        for &h in &self.colliders {
+            if let Some(c) = colliders.get(h) {
+                bvh.set_aabb(params, h, c.compute_aabb());
+            }
+        }
+        bvh
     }
 
     /// The fixed body carrying the terrain colliders.

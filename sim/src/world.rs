@@ -66,6 +66,7 @@ pub struct Simulation {
     model: RobotModel,
     world: PhysicsWorld,
     terrain: Terrain,
+    terrain_bvh: BroadPhaseBvh,
     robot: RobotBodies,
     actuation: Actuation,
     depth: DepthSensor,
@@ -116,6 +117,7 @@ impl Simulation {
             &mut world.bodies,
             &mut world.colliders,
         );
+        let terrain_bvh = terrain.query_bvh(&world.colliders, &world.integration_parameters);
         let start = &scenario.start;
         let world_from_trunk = Pose::from_parts(
             Vector::new(start.x_m as Real, start.y_m as Real, 1.0),
@@ -161,6 +163,7 @@ impl Simulation {
             model,
             world,
             terrain,
+            terrain_bvh,
             robot,
         };
         sim.set_up_joints()?;
@@ -342,7 +345,7 @@ impl Simulation {
             while self.next_scan_s <= t_s + 1.0e-9 {
                 self.next_scan_s += self.depth.period_s();
             }
-            let queries = self.world.broad_phase.as_query_pipeline(
+            let queries = self.terrain_bvh.as_query_pipeline(
                 self.world.narrow_phase.query_dispatcher(),
                 &self.world.bodies,
                 &self.world.colliders,
@@ -500,6 +503,21 @@ impl Simulation {
     /// Wall time per stage so far.
     pub fn stage_times(&self) -> StageTimes {
         self.times
+    }
+
+    /// World pose of every link body (links on fixed joints are merged into their parents),
+    /// for viewers: `(URDF link name, world_from_link)`.
+    pub fn link_poses_in_world(&self) -> Vec<(&str, foothold_protocol::Pose)> {
+        self.robot
+            .link_bodies
+            .iter()
+            .filter_map(|(name, h)| {
+                self.world
+                    .bodies
+                    .get(*h)
+                    .map(|rb| (name.as_str(), crate::ground_truth::wire_pose(rb.position())))
+            })
+            .collect()
     }
 
     /// The rapier world, read-only (for viewers and diagnostics).

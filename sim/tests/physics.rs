@@ -148,10 +148,41 @@ fn on_a_20_degree_ramp_feet_slide_at_mu_0_1_and_hold_at_0_8() {
     assert!(slip_high < 0.005, "mu 0.8: max slip {slip_high} m");
 }
 
+/// The current tick's cloud (waiting for a scan) as world points, and the trunk's x.
+fn cloud_in_world(sim: &mut Simulation) -> (Vec<nalgebra::Point3<f64>>, f64) {
+    let mut stand = sim.stand_controller();
+    while sim.fresh_cloud().is_none() {
+        sim.step_with(&mut stand).unwrap();
+    }
+    let cloud = sim.fresh_cloud().unwrap();
+    let pose = &sim.ground_truth().world_from_body;
+    let to_iso = |t: [f64; 3], q: [f64; 4]| {
+        nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(t[0], t[1], t[2]),
+            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2])),
+        )
+    };
+    let world_from_sensor = to_iso(pose.translation_m, pose.rotation_xyzw)
+        * to_iso(
+            cloud.body_from_sensor.translation_m,
+            cloud.body_from_sensor.rotation_xyzw,
+        );
+    let points = cloud
+        .points_m
+        .iter()
+        .map(|p| world_from_sensor * nalgebra::Point3::new(p[0] as f64, p[1] as f64, p[2] as f64))
+        .collect();
+    (points, pose.translation_m[0])
+}
+
 #[test]
-fn depth_sensor_sees_a_box_front_face_and_top_where_they_are() {
-    // One "step" 0.2 m high and 0.4 m wide: a box whose front face is at x = 0.6 m.
-    let text = r#"
+fn depth_sensor_sees_a_box_edge_and_top_where_they_are() {
+    // One "step" 0.2 m high and 0.4 m wide: a box whose front edge is at x = 0.6 m, seen by a
+    // sensor on the trunk's front pitched 55 degrees down (so both the face and the top show).
+    const EDGE_X_M: f64 = 0.6;
+    const HEIGHT_M: f64 = 0.2;
+    let text = format!(
+        r#"
 name = "box"
 seed = 5
 time_limit_s = 10.0
@@ -167,106 +198,82 @@ y_m = 0.0
 kind = "stairs"
 steps = 1
 tread_m = 0.4
-riser_m = 0.2
+riser_m = {HEIGHT_M}
 width_m = 0.4
-start_x_m = 0.6
+start_x_m = {EDGE_X_M}
 landing_m = 0.4
-"#;
-    let scenario = Scenario::from_toml_str(text, "box").unwrap();
-    let mut sim = Simulation::new(&scenario, &SimConfig::default()).unwrap();
-    stand_for(&mut sim, 1.0);
-    let mut stand = sim.stand_controller();
-    while sim.fresh_cloud().is_none() {
-        sim.step_with(&mut stand).unwrap();
-    }
-    let cloud = sim.fresh_cloud().unwrap();
-    let pose = &sim.ground_truth().world_from_body;
-    let to_iso = |t: [f64; 3], q: [f64; 4]| {
-        nalgebra::Isometry3::from_parts(
-            nalgebra::Translation3::new(t[0], t[1], t[2]),
-            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2])),
-        )
-    };
-    let world_from_sensor = to_iso(pose.translation_m, pose.rotation_xyzw)
-        * to_iso(
-            cloud.body_from_sensor.translation_m,
-            cloud.body_from_sensor.rotation_xyzw,
-        );
-    let points: Vec<nalgebra::Point3<f64>> = cloud
-        .points_m
-        .iter()
-        .map(|p| world_from_sensor * nalgebra::Point3::new(p[0] as f64, p[1] as f64, p[2] as f64))
-        .collect();
-    // One height-map cell (3 cm) is the tolerance: range noise is 3 mm, the rest is the robot's
-    // stance (its pose comes from ground truth, exactly).
-    const CELL_M: f64 = 0.03;
-    let inside_box_width = |p: &nalgebra::Point3<f64>| p.y.abs() < 0.2 - CELL_M;
-    let face: Vec<_> = points
-        .iter()
-        .filter(|p| inside_box_width(p) && p.z > CELL_M && p.z < 0.2 - CELL_M)
-        .collect();
-    assert!(
-        face.len() >= 10,
-        "only {} points on the front face",
-        face.len()
+"#
     );
-    for p in &face {
-        assert!((p.x - 0.6).abs() < CELL_M, "front-face point at {p:?}");
-    }
-    let top: Vec<_> = points
+    let scenario = Scenario::from_toml_str(&text, "box").unwrap();
+    let half_pitch = 0.5 * 55f64.to_radians();
+    let mut config = SimConfig::default();
+    config.depth = foothold_sim::DepthConfig {
+        body_from_sensor: foothold_protocol::Pose {
+            translation_m: [0.25, 0.0, 0.0],
+            rotation_xyzw: [0.0, half_pitch.sin(), 0.0, half_pitch.cos()],
+        },
+        horizontal_fov_rad: 90f64.to_radians(),
+        vertical_fov_rad: 70f64.to_radians(),
+        width_px: 48,
+        height_px: 36,
+        ..config.depth
+    };
+    let mut sim = Simulation::new(&scenario, &config).unwrap();
+    stand_for(&mut sim, 1.0);
+    let (points, _) = cloud_in_world(&mut sim);
+    // One height-map cell (3 cm) is the tolerance: range noise is 3 mm, the pose is exact.
+    const CELL_M: f64 = 0.03;
+    let in_box_width: Vec<_> = points.iter().filter(|p| p.y.abs() < 0.2 - CELL_M).collect();
+    let top: Vec<_> = in_box_width
         .iter()
-        .filter(|p| inside_box_width(p) && p.x > 0.6 + CELL_M && p.x < 1.4 - CELL_M)
+        .filter(|p| p.z > HEIGHT_M - CELL_M)
         .collect();
     assert!(top.len() >= 10, "only {} points on the top", top.len());
     for p in &top {
-        assert!((p.z - 0.2).abs() < CELL_M, "top point at {p:?}");
+        assert!((p.z - HEIGHT_M).abs() < CELL_M, "top point at {p:?}");
     }
-    // Ground in front of the box reads ground level.
-    for p in points.iter().filter(|p| p.x < 0.6 - CELL_M) {
-        assert!(p.z.abs() < CELL_M, "ground point at {p:?}");
+    // The top starts at the edge: its nearest point is within a cell of it.
+    let nearest_top_x = top.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+    assert!(
+        (nearest_top_x - EDGE_X_M).abs() < CELL_M,
+        "top starts at x {nearest_top_x}"
+    );
+    // In front of the edge the sensor reads ground level, and nothing of the ground is seen
+    // behind the edge (the box hides it).
+    let low: Vec<_> = in_box_width
+        .iter()
+        .filter(|p| p.z < 0.5 * HEIGHT_M)
+        .collect();
+    assert!(low.len() >= 10, "only {} ground points", low.len());
+    for p in &low {
+        let on_face = (p.x - EDGE_X_M).abs() < CELL_M;
+        assert!(on_face || p.z.abs() < CELL_M, "ground point at {p:?}");
+        assert!(
+            p.x < EDGE_X_M + CELL_M,
+            "ground seen behind the edge at {p:?}"
+        );
     }
 }
 
 #[test]
-fn depth_cloud_covers_the_ground_from_under_the_trunk_front_to_a_metre_ahead() {
+fn depth_cloud_covers_the_ground_around_all_four_feet() {
     let mut sim = Simulation::new(&flat(0.8), &SimConfig::default()).unwrap();
     stand_for(&mut sim, 0.5);
-    let mut stand = sim.stand_controller();
-    while sim.fresh_cloud().is_none() {
-        sim.step_with(&mut stand).unwrap();
-    }
-    let cloud = sim.fresh_cloud().unwrap();
-    let pose = &sim.ground_truth().world_from_body;
-    let to_iso = |t: [f64; 3], q: [f64; 4]| {
-        nalgebra::Isometry3::from_parts(
-            nalgebra::Translation3::new(t[0], t[1], t[2]),
-            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2])),
-        )
-    };
-    let world_from_sensor = to_iso(pose.translation_m, pose.rotation_xyzw)
-        * to_iso(
-            cloud.body_from_sensor.translation_m,
-            cloud.body_from_sensor.rotation_xyzw,
-        );
-    let trunk_x = pose.translation_m[0];
-    let ahead: Vec<[f64; 2]> = cloud
-        .points_m
-        .iter()
-        .map(|p| world_from_sensor * nalgebra::Point3::new(p[0] as f64, p[1] as f64, p[2] as f64))
-        .map(|p| [p.x - trunk_x, p.y])
-        .collect();
-    // The half of the robot-centric 1 m x 1 m map ahead of the trunk, in 10 cm bins: every
-    // bin from the front of the trunk (0.3 m) to 1 m ahead, 0.4 m either side, has points.
-    for ix in 3..10 {
-        for iy in -4..4 {
+    let (points, trunk_x) = cloud_in_world(&mut sim);
+    // 10 cm bins over the footprint and a margin (feet at x +-0.22, y +-0.16): each has points.
+    for ix in -4..4 {
+        for iy in -3..3 {
             let (x0, y0) = (ix as f64 * 0.1, iy as f64 * 0.1);
-            let hits = ahead
+            let hits = points
                 .iter()
-                .filter(|p| p[0] >= x0 && p[0] < x0 + 0.1 && p[1] >= y0 && p[1] < y0 + 0.1)
+                .filter(|p| {
+                    let x = p.x - trunk_x;
+                    x >= x0 && x < x0 + 0.1 && p.y >= y0 && p.y < y0 + 0.1
+                })
                 .count();
             assert!(
                 hits > 0,
-                "no points in the bin at x {x0:.1}, y {y0:.1} ahead of the trunk"
+                "no points in the bin at x {x0:.1}, y {y0:.1} around the trunk"
             );
         }
     }

@@ -42,6 +42,7 @@ fn standing_still_times_out_without_falling_and_reports_no_progress() {
 fn a_goal_under_the_robot_is_reached_at_once() {
     let mut scenario = Scenario::builtin("flat").unwrap();
     scenario.goal.x_m = 0.05;
+    scenario.goal.tolerance_m = 0.15;
     let mut sim = Simulation::new(&scenario, &SimConfig::default()).unwrap();
     let mut stand = sim.stand_controller();
     let result = run_trial(&mut sim, &mut stand);

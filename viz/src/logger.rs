@@ -22,6 +22,12 @@ pub struct Logger {
     rec: RecordingStream,
     model: Option<RobotModel>,
     links_logged: bool,
+    /// Sim time of the last logged bulky message per kind (height map, planes, cloud), s.
+    last_bulky_s: HashMap<&'static str, f64>,
+    /// Bulky messages (height maps, planes, clouds) are logged at most this often, s.
+    /// Default 0.1 (10 Hz): the viewer does not need the sensor's 80 Hz, and a 20 s recording
+    /// stays around 20 MB.
+    pub bulky_period_s: f64,
     /// Counts of messages logged, by kind (for tests and the health report).
     pub counts: HashMap<&'static str, u64>,
 }
@@ -77,6 +83,8 @@ impl Logger {
             rec,
             model,
             links_logged: false,
+            last_bulky_s: HashMap::new(),
+            bulky_period_s: 0.1,
             counts: HashMap::new(),
         }
     }
@@ -84,6 +92,18 @@ impl Logger {
     /// The recording.
     pub fn recording(&self) -> &RecordingStream {
         &self.rec
+    }
+
+    /// True when a bulky message of `kind` at `header` should be skipped (rate limit).
+    fn skip_bulky(&mut self, header: &Header, kind: &'static str) -> bool {
+        let t = header.stamp.secs();
+        match self.last_bulky_s.get(kind) {
+            Some(&last) if t >= last && t - last < self.bulky_period_s => true,
+            _ => {
+                self.last_bulky_s.insert(kind, t);
+                false
+            }
+        }
     }
 
     fn stamp(&mut self, header: &Header, kind: &'static str) {
@@ -223,6 +243,9 @@ impl Logger {
 
     /// The point cloud, in the sensor frame under its mount.
     pub fn log_point_cloud(&mut self, cloud: &PointCloud) -> RrResult {
+        if self.skip_bulky(&cloud.header, "PointCloud") {
+            return Ok(());
+        }
         self.stamp(&cloud.header, "PointCloud");
         self.rec
             .log(e::DEPTH_SENSOR, &transform(&cloud.body_from_sensor))?;
@@ -246,6 +269,9 @@ impl Logger {
 
     /// The height map: 3D cells coloured by height, edges, and a 2D image.
     pub fn log_height_map(&mut self, map: &HeightMap) -> RrResult {
+        if self.skip_bulky(&map.header, "HeightMap") {
+            return Ok(());
+        }
         self.stamp(&map.header, "HeightMap");
         if !map.is_consistent() {
             return self.rec.log(
@@ -324,6 +350,9 @@ impl Logger {
 
     /// Planar regions: boundaries and a count.
     pub fn log_planes(&mut self, planes: &PlanarRegions) -> RrResult {
+        if self.skip_bulky(&planes.header, "PlanarRegions") {
+            return Ok(());
+        }
         self.stamp(&planes.header, "PlanarRegions");
         self.rec.log(
             e::PLANE_BOUNDARIES,

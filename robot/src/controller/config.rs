@@ -1,6 +1,7 @@
 //! Settings of the whole robot stack.
 
 use crate::control::{JointControlConfig, MpcConfig};
+use crate::estimation::EstimatorConfig;
 use crate::goal::GoalPolicy;
 use crate::perception::PerceptionConfig;
 use crate::planning::{BodyPoseConfig, CrawlTiming, FootstepConfig};
@@ -42,6 +43,8 @@ pub struct RobotConfig {
     pub mpc: MpcConfig,
     /// Joint PD and feed-forward. Default [`JointControlConfig::default`].
     pub joint: JointControlConfig,
+    /// State estimator. Default [`EstimatorConfig::default`].
+    pub estimator: EstimatorConfig,
     /// Goal acceptance. Default [`GoalPolicy::default`].
     pub goal_policy: GoalPolicy,
     /// Planner variant. Default friction-aware.
@@ -77,6 +80,7 @@ impl Default for RobotConfig {
             gait: CrawlTiming::default(),
             mpc: MpcConfig::default(),
             joint: JointControlConfig::default(),
+            estimator: EstimatorConfig::default(),
             goal_policy: GoalPolicy::default(),
             planner: PlannerKind::default(),
             state_source: StateSourceKind::default(),

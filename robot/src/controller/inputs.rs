@@ -24,6 +24,13 @@ pub enum InputError {
     /// A value is NaN or infinite.
     #[error("{0} is not finite")]
     NotFinite(&'static str),
+    /// Ground truth is needed (ground-truth state, or the known start pose) but none has
+    /// arrived yet.
+    #[error("no ground truth received yet")]
+    NoGroundTruth,
+    /// The state estimator refused the tick's data.
+    #[error("state estimator: {0}")]
+    Estimator(String),
 }
 
 /// Joint angles and rates per leg `[haa, hfe, kfe]`.
@@ -105,6 +112,10 @@ pub struct BodyEstimate {
 impl BodyEstimate {
     /// The simulator's ground truth as an estimate (ablations).
     pub fn from_ground_truth(truth: &GroundTruth) -> Result<Self, InputError> {
+        // A default message (no frame) is what a node holds before the first one arrives.
+        if truth.header.frame_id.is_empty() {
+            return Err(InputError::NoGroundTruth);
+        }
         let v = Vector3::from(truth.twist_in_world.linear_mps);
         let w = Vector3::from(truth.twist_in_world.angular_radps);
         if !(v.iter().chain(w.iter()).all(|x| x.is_finite())) {

@@ -26,6 +26,7 @@ use foothold_protocol::{
 use nalgebra::Vector3;
 
 use crate::control::{JointControlError, JointController, Mpc, MpcError, SrbBody};
+use crate::estimation::{EstimatorError, StateEstimator};
 use crate::goal::{GoalContext, review_goal};
 use crate::kinematics::QuadrupedModel;
 use crate::perception::{ConfigError, TerrainPerception};
@@ -46,6 +47,9 @@ pub enum RobotBuildError {
     /// Joint control settings.
     #[error("joint control: {0:?}")]
     Joint(JointControlError),
+    /// State estimator settings.
+    #[error("state estimator: {0}")]
+    Estimator(EstimatorError),
 }
 
 /// Counters for Health.
@@ -76,6 +80,7 @@ pub struct RobotController {
     perception: TerrainPerception,
     has_terrain: bool,
     mpc: Mpc,
+    estimator: StateEstimator,
     joints: JointController,
     command_names: Vec<String>,
     gait: CrawlGait,
@@ -111,8 +116,10 @@ impl RobotController {
         let perception = TerrainPerception::new(perception_config)?;
         let inertia = model.composite_inertia(&model.nominal_q());
         let mpc = Mpc::new(config.mpc, SrbBody::from_inertia(&inertia))?;
+        let estimator = StateEstimator::new(config.estimator.clone(), &model)
+            .map_err(RobotBuildError::Estimator)?;
         let joints =
-            JointController::new(model.clone(), config.joint.clone()).map_err(RobotBuildError::Joint)?;
+            JointController::new(model.clone(), config.joint).map_err(RobotBuildError::Joint)?;
         let command_names = model
             .joint_names()
             .iter()
@@ -125,6 +132,7 @@ impl RobotController {
             perception,
             has_terrain: false,
             mpc,
+            estimator,
             joints,
             command_names,
             plan: step::PlanState::default(),
@@ -202,9 +210,9 @@ impl RobotController {
                 goal_id: 0,
                 goal_x_m: f64::NAN,
                 goal_y_m: f64::NAN,
-                result: Some(Err(foothold_protocol::GoalRejection::Unsafe(format!(
-                    "malformed goal: {err}"
-                )))),
+                result: Some(Err(foothold_protocol::GoalRejection::Malformed(
+                    err.to_string(),
+                ))),
             },
         };
         if !matches!(ack.result, Some(Ok(_))) {
@@ -292,6 +300,9 @@ impl Controller for RobotController {
     fn control(&mut self, input: &ControlInput<'_>) -> JointCommand {
         match self.tick(input) {
             Ok(command) => {
+                if self.fallback == Fallback::HoldLastCommand {
+                    self.fallback = Fallback::None;
+                }
                 self.last_command = Some(command.clone());
                 command
             }

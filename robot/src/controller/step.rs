@@ -11,6 +11,7 @@ use super::outbox::Outgoing;
 use super::reference::BodyMotion;
 use super::{RobotController, StateSourceKind};
 use crate::control::{JointControlInput, LegCommand, MpcInput, MpcStatus, SrbState};
+use crate::estimation::EstimatorInput;
 use crate::messages;
 use crate::planning::{
     BodyPoseQuery, FootstepQuery, GaitPhase, SwingTrajectory, plan_body_pose, plan_foothold,
@@ -42,6 +43,17 @@ impl PlanState {
     }
 }
 
+/// The IMU's orientation estimate, if it is a usable quaternion.
+fn imu_orientation(imu: &foothold_protocol::ImuSample) -> Option<UnitQuaternion<f64>> {
+    let [x, y, z, w] = imu.orientation_xyzw;
+    let q = nalgebra::Quaternion::new(w, x, y, z);
+    q.coords
+        .iter()
+        .all(|v| v.is_finite())
+        .then(|| UnitQuaternion::try_new(q, 1e-6))
+        .flatten()
+}
+
 fn yaw_of(pose: &Isometry3<f64>) -> f64 {
     pose.rotation.euler_angles().2
 }
@@ -56,7 +68,7 @@ impl RobotController {
         self.last_t_s = Some(t_s);
         self.counters.ticks += 1;
         let joints = leg_joints(&self.model, input.joints)?;
-        let body = self.body_estimate(input, &joints)?;
+        let body = self.body_estimate(input, &joints, dt_s)?;
         let world_from_body = body.world_from_body;
         self.plan.last_body_xy = [
             world_from_body.translation.vector.x,
@@ -104,13 +116,44 @@ impl RobotController {
     fn body_estimate(
         &mut self,
         input: &ControlInput<'_>,
-        _joints: &super::inputs::LegJoints,
+        joints: &super::inputs::LegJoints,
+        dt_s: f64,
     ) -> Result<BodyEstimate, InputError> {
-        match self.config.state_source {
-            StateSourceKind::GroundTruth | StateSourceKind::Estimator => {
-                BodyEstimate::from_ground_truth(input.truth)
-            }
+        if self.config.state_source == StateSourceKind::GroundTruth {
+            return BodyEstimate::from_ground_truth(input.truth);
         }
+        if !self.estimator.is_reset() {
+            // The start pose is known (as for a robot localised before it sets off); from then
+            // on the estimate comes from the IMU, the encoders and the planned contacts only.
+            let start = BodyEstimate::from_ground_truth(input.truth)?;
+            let mut world_from_body = start.world_from_body;
+            if let Some(orientation) = imu_orientation(input.imu) {
+                world_from_body.rotation = orientation;
+            }
+            self.estimator
+                .reset(world_from_body, &joints.q)
+                .map_err(|err| InputError::Estimator(err.to_string()))?;
+        } else if dt_s > 0.0 {
+            let contact = self.gait.phase().stance();
+            let estimator_input = EstimatorInput::from_messages(
+                &self.model,
+                input.imu,
+                input.joints,
+                dt_s,
+                contact,
+                [None; 4],
+            )
+            .map_err(|err| InputError::Estimator(err.to_string()))?;
+            self.estimator
+                .update(&estimator_input)
+                .map_err(|err| InputError::Estimator(err.to_string()))?;
+        }
+        let state = self.estimator.state();
+        Ok(BodyEstimate {
+            world_from_body: state.world_from_body,
+            linear_velocity_in_world: state.linear_velocity_in_world_mps,
+            angular_velocity_in_world: state.angular_velocity_in_world_radps,
+        })
     }
 
     fn perceive(&mut self, cloud: &foothold_protocol::PointCloud, world_from_body: &Isometry3<f64>) {
@@ -206,10 +249,10 @@ impl RobotController {
     }
 
     fn check_goal_reached(&mut self, world_from_body: &Isometry3<f64>) {
-        if let Some((distance, _)) = self.goal_direction(world_from_body) {
-            if distance <= self.config.goal_tolerance_m {
-                self.plan.goal_reached = true;
-            }
+        if let Some((distance, _)) = self.goal_direction(world_from_body)
+            && distance <= self.config.goal_tolerance_m
+        {
+            self.plan.goal_reached = true;
         }
     }
 
@@ -394,10 +437,10 @@ impl RobotController {
             schedule.push(stance);
         }
         let mut feet = self.plan.feet_in_world;
-        if let Some((leg, target)) = self.plan.next_foothold {
-            if self.plan.swing.is_some() {
-                feet[leg.index()] = target;
-            }
+        if let Some((leg, target)) = self.plan.next_foothold
+            && self.plan.swing.is_some()
+        {
+            feet[leg.index()] = target;
         }
         let foot_from_com = feet.map(|f| f - com);
         let _ = joints;
@@ -465,18 +508,18 @@ impl RobotController {
         let desired_from_world = reference.world_from_body.inverse();
         let body_from_world = body.world_from_body.inverse();
         let legs: [LegCommand; 4] = std::array::from_fn(|l| {
-            if let Some((leg, swing, elapsed)) = &self.plan.swing {
-                if leg.index() == l {
-                    let (p, v) = swing.sample(*elapsed);
-                    let foot_in_body = body_from_world * Point3::from(p);
-                    let v_rel = body_from_world.rotation * (v - body.linear_velocity_in_world);
-                    return LegCommand {
-                        foot_in_body_m: foot_in_body.coords,
-                        foot_velocity_in_body_mps: v_rel,
-                        in_stance: false,
-                        grf_in_world_n: Vector3::zeros(),
-                    };
-                }
+            if let Some((leg, swing, elapsed)) = &self.plan.swing
+                && leg.index() == l
+            {
+                let (p, v) = swing.sample(*elapsed);
+                let foot_in_body = body_from_world * Point3::from(p);
+                let v_rel = body_from_world.rotation * (v - body.linear_velocity_in_world);
+                return LegCommand {
+                    foot_in_body_m: foot_in_body.coords,
+                    foot_velocity_in_body_mps: v_rel,
+                    in_stance: false,
+                    grf_in_world_n: Vector3::zeros(),
+                };
             }
             // Stance: the planted foot seen from the desired body, so joint PD pulls the body
             // towards its reference while the MPC forces carry it.

@@ -72,6 +72,12 @@ pub struct PerceptionConfig {
     /// Largest height difference between joined neighbours, m. Default 0.04 (above the rise of a
     /// 35 degree slope across a 3 cm diagonal, 0.030 m; below any riser worth the name).
     pub max_step_m: f64,
+    /// A cell whose 3x3 window is truncated (map border, void, hole), whose normal is too noisy
+    /// for the angle test, joins an adjacent plane when every height in its window lies within
+    /// this of the plane's fit, m; 0 turns this off (see `segmentation`). Default 0.01 (3 sigma
+    /// of a cell height's scatter at 1 cm sensor noise and ~18 points per cell, 0.3 cm; below
+    /// the 1.2 cm by which a 15 degree slope leaves a level plane 1.5 cells past its kink).
+    pub plane_fit_tolerance_m: f64,
     /// Neighbourhood of the plane BFS. Default [`Connectivity::Four`].
     pub connectivity: Connectivity,
     /// Regions with fewer cells are not planes. Default 20 (0.018 m^2 at 3 cm: several foot
@@ -116,6 +122,7 @@ impl Default for PerceptionConfig {
             normal_angle_threshold_rad: 10.0f64.to_radians(),
             max_plane_tilt_rad: 30.0f64.to_radians(),
             max_step_m: 0.04,
+            plane_fit_tolerance_m: 0.01,
             connectivity: Connectivity::Four,
             min_region_cells: 20,
             stair_probe_y_m: 0.0,
@@ -178,6 +185,9 @@ impl PerceptionConfig {
         }
         if !positive(self.max_step_m) {
             return fail("max_step_m", "must be finite and > 0");
+        }
+        if !(self.plane_fit_tolerance_m.is_finite() && self.plane_fit_tolerance_m >= 0.0) {
+            return fail("plane_fit_tolerance_m", "must be finite and >= 0");
         }
         if self.min_region_cells == 0 {
             return fail("min_region_cells", "must be at least 1");

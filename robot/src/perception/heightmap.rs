@@ -242,7 +242,9 @@ impl PointLocator {
 }
 
 /// Bins `points` (sensor frame) into `highest_z` (one entry per cell, world z in m, or
-/// [`EMPTY_CELL`]), keeping the highest z per cell. O(points); allocates nothing.
+/// [`EMPTY_CELL`]), keeping the highest z per cell, and lists every binned point's cell and z in
+/// `binned` (cleared first) for the later passes. O(points); `binned` only allocates when the
+/// cloud has more binned points than any before.
 ///
 /// `locator` maps sensor-frame points into cells. Points farther than its range from the sensor
 /// origin, outside the map, or not finite are dropped and counted.
@@ -250,8 +252,10 @@ pub fn bin_highest_z(
     points: &[[f32; 3]],
     locator: &PointLocator,
     highest_z: &mut [f32],
+    binned: &mut Vec<(u32, f32)>,
 ) -> PointStats {
     highest_z.fill(EMPTY_CELL);
+    binned.clear();
     let mut stats = PointStats {
         received: points.len(),
         ..PointStats::default()
@@ -261,7 +265,8 @@ pub fn bin_highest_z(
             PointFate::Cell(i, z) => match highest_z.get_mut(i) {
                 Some(cell) => {
                     *cell = cell.max(z);
-                    stats.binned += 1;
+                    // i < cells <= MAX_CELLS_PER_AXIS^2 < 2^32.
+                    binned.push((i as u32, z));
                 }
                 None => stats.outside_map += 1,
             },
@@ -270,6 +275,7 @@ pub fn bin_highest_z(
             PointFate::OutsideMap => stats.outside_map += 1,
         }
     }
+    stats.binned = binned.len();
     stats
 }
 
@@ -285,7 +291,9 @@ pub struct SurfaceParams {
 /// Per-cell sums of the top-surface estimate, sized once.
 #[derive(Clone, Debug)]
 pub struct SurfaceScratch {
-    /// Sum of height offsets from the reference and count of points, per cell.
+    /// Sum of height offsets from the window's centre and number of points in the window, per
+    /// cell; after [`refine_surface_heights`], the count is that of the points its height
+    /// averages.
     acc: Vec<[f32; 2]>,
 }
 
@@ -296,24 +304,30 @@ impl SurfaceScratch {
             acc: vec![[0.0; 2]; cells],
         }
     }
+
+    /// Points cell `i`'s top-surface height averages (0 where it kept its filtered highest z),
+    /// as left by the last [`refine_surface_heights`].
+    pub fn surface_points(&self, i: usize) -> f32 {
+        self.acc.get(i).map_or(0.0, |a| a[1])
+    }
 }
 
 /// Replaces each valid cell's filtered highest z in `heights_m` by the height of its top
 /// surface: the mean of its points within `[h - layer_m, h + spike_height_m]` of the filtered
 /// highest z `h`, then the mean of its points within `layer_m / 2` of that mean. Cells with no
-/// such point keep `h`. Two passes over the cloud; allocates nothing.
+/// such point keep `h`. Two passes over `binned` (cell and z of each binned point, from
+/// [`bin_highest_z`]); allocates nothing.
 ///
-/// Why: the highest of n points with Gaussian noise sigma scatters by ~0.45 sigma (n ~ 20) and
-/// more with n, an upward outlier below the spike threshold moves it fully, while the mean of
-/// the top layer scatters by sigma / sqrt(n) (0.22 cm against 0.6 cm measured at 1 cm sensor noise and
+/// Why: the highest of n points with Gaussian noise sigma scatters by ~0.45 sigma (n ~ 20), and
+/// an upward outlier below the spike threshold moves it fully, while the mean of the top layer
+/// scatters by about sigma / sqrt(n) (0.25 cm against 0.6 cm measured at 1 cm sensor noise and
 /// 18 points per cell). The layer keeps what made the highest z the paper's choice: a cell that
 /// a riser crosses takes its upper level (the lower points lie a riser below, outside the
 /// layer), and a deep floor seen through a gap stays out of the rim cells. On noise-free data a
 /// level cell's top surface is its highest z exactly; a sloped cell's is the mean height of its
 /// points (near its centre) rather than that of its top edge.
 pub fn refine_surface_heights(
-    points: &[[f32; 3]],
-    locator: &PointLocator,
+    binned: &[(u32, f32)],
     params: &SurfaceParams,
     valid: &[bool],
     heights_m: &mut [f32],
@@ -326,10 +340,8 @@ pub fn refine_surface_heights(
     let acc = &mut scratch.acc;
     for (lo, hi) in windows {
         acc.fill([0.0; 2]);
-        for &p in points {
-            let Some((i, z)) = locator.locate(p) else {
-                continue;
-            };
+        for &(i, z) in binned {
+            let i = i as usize;
             // Invalid cells hold NaN: every comparison fails and they take nothing.
             let (Some(&h), Some(a)) = (heights_m.get(i), acc.get_mut(i)) else {
                 continue;
@@ -404,7 +416,9 @@ mod tests {
             [20.0, 0.0, 0.0],
         ];
         let locator = PointLocator::new(&Isometry3::identity(), 10.0, &g);
-        let stats = bin_highest_z(&points, &locator, &mut z);
+        let mut binned = Vec::new();
+        let stats = bin_highest_z(&points, &locator, &mut z, &mut binned);
+        assert_eq!(binned.len(), 3);
         assert_eq!(
             stats,
             PointStats {

@@ -87,12 +87,33 @@ pub struct MedianParams {
     pub hole_depth_m: f32,
 }
 
-/// Lower median of the values with data in the 3x3 window around `(row, col)`, the window padded
-/// by replicating the border cells; `None` when the window holds no data.
+/// What the rule makes of one cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Verdict {
+    /// Keeps its own value.
+    Keep,
+    /// An outlier: takes the window's median.
+    Spike(f32),
+    /// A hole: becomes invalid.
+    Hole,
+}
+
+/// Judges `own` against the 3x3 window of `z` around `(row, col)` (padded by replicating the
+/// border cells). In the interior with all nine values present, "the median is below
+/// `own - spike`" is "at least 5 of the 9 are", and "above `own + hole`" likewise, so only
+/// spikes pay for the sorting network; elsewhere the lower median of the values with data is
+/// taken. `Keep` when the window holds no data.
 #[inline]
-fn window_median(z: &[f32], rows: usize, cols: usize, row: usize, col: usize) -> Option<f32> {
+fn judge(
+    z: &[f32],
+    (rows, cols): (usize, usize),
+    (row, col): (usize, usize),
+    own: f32,
+    params: &MedianParams,
+) -> Verdict {
+    let spike_below = own - params.spike_height_m;
+    let hole_above = own + params.hole_depth_m;
     if row > 0 && row + 1 < rows && col > 0 && col + 1 < cols {
-        // Interior: nine loads at fixed offsets, and the sorting network when all hold data.
         let i = row * cols + col;
         let window = [
             z[i - cols - 1],
@@ -106,7 +127,15 @@ fn window_median(z: &[f32], rows: usize, cols: usize, row: usize, col: usize) ->
             z[i + cols + 1],
         ];
         if window.iter().all(|&v| v != EMPTY_CELL) {
-            return Some(median9(window));
+            let below = window.iter().filter(|&&v| v < spike_below).count();
+            let above = window.iter().filter(|&&v| v > hole_above).count();
+            return if below >= 5 {
+                Verdict::Spike(median9(window))
+            } else if above >= 5 {
+                Verdict::Hole
+            } else {
+                Verdict::Keep
+            };
         }
     }
     let window_rows = [row.saturating_sub(1), row, (row + 1).min(rows - 1)];
@@ -122,7 +151,17 @@ fn window_median(z: &[f32], rows: usize, cols: usize, row: usize, col: usize) ->
             }
         }
     }
-    (n > 0).then(|| median_small(&mut window, n))
+    if n == 0 {
+        return Verdict::Keep;
+    }
+    let median = median_small(&mut window, n);
+    if own < median - params.hole_depth_m {
+        Verdict::Hole
+    } else if own > median + params.spike_height_m {
+        Verdict::Spike(median)
+    } else {
+        Verdict::Keep
+    }
 }
 
 /// Filters `highest_z` (from binning, [`EMPTY_CELL`] where empty) into `heights_m` (NaN where
@@ -142,44 +181,43 @@ pub fn median_filter_3x3(
     heights_m: &mut [f32],
     valid: &mut [bool],
 ) -> MedianStats {
-    let (rows, cols) = (geometry.rows, geometry.cols);
-    for row in 0..rows {
-        for col in 0..cols {
-            let i = row * cols + col;
+    let shape = (geometry.rows, geometry.cols);
+    for row in 0..shape.0 {
+        for col in 0..shape.1 {
+            let i = row * shape.1 + col;
             let own = highest_z[i];
-            cleaned[i] = match window_median(highest_z, rows, cols, row, col) {
-                Some(median) if own != EMPTY_CELL && own > median + params.spike_height_m => median,
-                _ => own,
+            cleaned[i] = if own == EMPTY_CELL {
+                own
+            } else {
+                match judge(highest_z, shape, (row, col), own, params) {
+                    Verdict::Spike(median) => median,
+                    Verdict::Keep | Verdict::Hole => own,
+                }
             };
         }
     }
     let mut stats = MedianStats::default();
-    for row in 0..rows {
-        for col in 0..cols {
-            let i = row * cols + col;
+    for row in 0..shape.0 {
+        for col in 0..shape.1 {
+            let i = row * shape.1 + col;
             let own = highest_z[i];
-            let median = match window_median(cleaned, rows, cols, row, col) {
-                Some(median) if own != EMPTY_CELL => median,
-                _ => {
-                    heights_m[i] = f32::NAN;
-                    valid[i] = false;
-                    continue;
+            let verdict = if own == EMPTY_CELL {
+                Verdict::Hole
+            } else {
+                judge(cleaned, shape, (row, col), own, params)
+            };
+            (heights_m[i], valid[i]) = match verdict {
+                Verdict::Keep => (own, true),
+                Verdict::Spike(median) => {
+                    stats.spikes += 1;
+                    (median, true)
+                }
+                Verdict::Hole => {
+                    stats.holes += usize::from(own != EMPTY_CELL);
+                    (f32::NAN, false)
                 }
             };
-            if own < median - params.hole_depth_m {
-                heights_m[i] = f32::NAN;
-                valid[i] = false;
-                stats.holes += 1;
-                continue;
-            }
-            if own > median + params.spike_height_m {
-                heights_m[i] = median;
-                stats.spikes += 1;
-            } else {
-                heights_m[i] = own;
-            }
-            valid[i] = true;
-            stats.valid_cells += 1;
+            stats.valid_cells += usize::from(valid[i]);
         }
     }
     stats

@@ -13,10 +13,14 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::heightmap::GridGeometry;
 
-/// First and second moments of a set of 3D points, accumulated without storing the points.
+/// First and second moments of a set of 3D points, optionally weighted, accumulated without
+/// storing the points.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Moments {
+    /// Sum of the weights (the point count when unweighted).
     n: f64,
+    /// Points added, whatever their weight.
+    points: usize,
     sum: [f64; 3],
     // xx, yy, zz, xy, xz, yz
     sum_sq: [f64; 6],
@@ -26,22 +30,31 @@ impl Moments {
     /// Adds one point.
     #[inline]
     pub fn add(&mut self, p: [f64; 3]) {
+        self.add_weighted(p, 1.0);
+    }
+
+    /// Adds one point with weight `w` (> 0; e.g. the number of samples a cell height averages,
+    /// which makes the fit the least-squares fit to those samples).
+    #[inline]
+    pub fn add_weighted(&mut self, p: [f64; 3], w: f64) {
         let [x, y, z] = p;
-        self.n += 1.0;
-        self.sum[0] += x;
-        self.sum[1] += y;
-        self.sum[2] += z;
-        self.sum_sq[0] += x * x;
-        self.sum_sq[1] += y * y;
-        self.sum_sq[2] += z * z;
-        self.sum_sq[3] += x * y;
-        self.sum_sq[4] += x * z;
-        self.sum_sq[5] += y * z;
+        let (wx, wy, wz) = (w * x, w * y, w * z);
+        self.n += w;
+        self.points += 1;
+        self.sum[0] += wx;
+        self.sum[1] += wy;
+        self.sum[2] += wz;
+        self.sum_sq[0] += wx * x;
+        self.sum_sq[1] += wy * y;
+        self.sum_sq[2] += wz * z;
+        self.sum_sq[3] += wx * y;
+        self.sum_sq[4] += wx * z;
+        self.sum_sq[5] += wy * z;
     }
 
     /// Number of points added.
     pub fn count(&self) -> usize {
-        self.n as usize
+        self.points
     }
 
     /// Mean of the points, or `None` when empty.
@@ -134,6 +147,55 @@ pub fn pca_normal(moments: &Moments) -> Option<PcaNormal> {
     Some(PcaNormal { normal, curvature })
 }
 
+/// A PCA normal in f32, as stored per cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellNormal {
+    /// Unit normal, z > 0.
+    pub normal: [f32; 3],
+    /// Surface variation `lambda_min / trace`.
+    pub curvature: f32,
+}
+
+/// PCA normal of a full 3x3 window of heights (row-major, rows along x, cell edge `res`), in
+/// closed form. The same covariance as [`pca_normal`] of the nine points, but the x, y part is
+/// the constant `a I` (`a = 2/3 res^2`, no x-y term), so with `b`, `c` the x-z and y-z
+/// covariances and `d` the z variance the matrix is `[[a, 0, b], [0, a, c], [b, c, d]]`. Its
+/// eigenvector `(-c, b, 0)` has eigenvalue `a`; the other two lie in the plane of `(b, c, 0)`
+/// and z, where the matrix is `[[a, r], [r, d]]` with `r = |(b, c)|`, so
+/// `lambda_min = (a + d) / 2 - sqrt(((d - a) / 2)^2 + r^2) <= a` and its eigenvector is
+/// `(-b, -c, a - lambda_min)`. One square root, no trigonometry. `None` when `lambda_min` is
+/// not separated from `a` (no unique normal: a window steeper than ~45 degrees in every
+/// direction at once cannot be a 3x3 of heights, so this only happens on degenerate input).
+#[inline]
+pub fn full_window_normal(res: f64, heights_m: [f32; 9]) -> Option<CellNormal> {
+    // Heights relative to the centre cell keep the sums well conditioned.
+    let own = f64::from(heights_m[4]);
+    let z = heights_m.map(|h| f64::from(h) - own);
+    let sum: f64 = z.iter().sum();
+    let sum_sq: f64 = z.iter().map(|v| v * v).sum();
+    // Row offsets -1, 0, 1 along x; column offsets along y.
+    let sum_xz = res * ((z[6] + z[7] + z[8]) - (z[0] + z[1] + z[2]));
+    let sum_yz = res * ((z[2] + z[5] + z[8]) - (z[0] + z[3] + z[6]));
+    let mean_z = sum / 9.0;
+    let a = 6.0 * res * res / 9.0;
+    let b = sum_xz / 9.0;
+    let c = sum_yz / 9.0;
+    let d = (sum_sq / 9.0 - mean_z * mean_z).max(0.0);
+    let half_gap = 0.5 * (d - a);
+    let lambda_min = 0.5 * (a + d) - (half_gap * half_gap + b * b + c * c).sqrt();
+    let nz = a - lambda_min;
+    let norm = (b * b + c * c + nz * nz).sqrt();
+    // nz >= 0 always; demand it separated from 0 by more than rounding of the spread a + d.
+    if !(nz > 1e-9 * (a + d) && norm.is_finite()) {
+        return None;
+    }
+    let trace = 2.0 * a + d;
+    Some(CellNormal {
+        normal: [(-b / norm) as f32, (-c / norm) as f32, (nz / norm) as f32],
+        curvature: (lambda_min / trace).clamp(0.0, 1.0) as f32,
+    })
+}
+
 /// Output buffers of the normal stage, one entry per cell.
 pub struct NormalField<'a> {
     /// Unit normal, grid frame; `[0, 0, 0]` where `has_normal` is false.
@@ -166,6 +228,28 @@ pub fn estimate_normals(
             out.curvature[i] = 0.0;
             if !valid[i] {
                 continue;
+            }
+            if row > 0 && row + 1 < rows && col > 0 && col + 1 < cols {
+                let window = [
+                    i - cols - 1,
+                    i - cols,
+                    i - cols + 1,
+                    i - 1,
+                    i,
+                    i + 1,
+                    i + cols - 1,
+                    i + cols,
+                    i + cols + 1,
+                ];
+                if window.iter().all(|&j| valid[j]) {
+                    if let Some(pca) = full_window_normal(res, window.map(|j| heights_m[j])) {
+                        out.normals[i] = pca.normal;
+                        out.has_normal[i] = true;
+                        out.curvature[i] = pca.curvature;
+                        count += 1;
+                    }
+                    continue;
+                }
             }
             let c0 = col.saturating_sub(1);
             let c1 = (col + 1).min(cols - 1);
@@ -253,6 +337,48 @@ mod tests {
             prop_assert!((lambda - sorted[0]).abs() < 1e-9 * sorted[2].max(1.0));
             let reference = eig.eigenvectors.column(k).into_owned();
             prop_assert!(v.dot(&reference).abs() > 1.0 - 1e-6);
+        }
+    }
+
+    proptest! {
+        /// The closed form for full windows agrees with the PCA of the same nine points (tilts up
+        /// to ~65 degrees, noise up to 1 cm, 2 or 3 cm cells).
+        #[test]
+        fn full_window_closed_form_matches_general_pca(
+            slope in proptest::array::uniform2(-1.5f64..1.5),
+            noise in proptest::array::uniform9(-0.01f64..0.01),
+            offset in -2.0f64..2.0,
+            res in prop_oneof![Just(0.03f64), Just(0.02f64)],
+        ) {
+            let offsets = |k: usize| ((k / 3) as f64 - 1.0, (k % 3) as f64 - 1.0);
+            let heights: [f32; 9] = std::array::from_fn(|k| {
+                let (dx, dy) = offsets(k);
+                (offset + slope[0] * dx * res + slope[1] * dy * res + noise[k]) as f32
+            });
+            let mut m = Moments::default();
+            for (k, h) in heights.iter().enumerate() {
+                let (dx, dy) = offsets(k);
+                m.add([dx * res, dy * res, f64::from(*h) - f64::from(heights[4])]);
+            }
+            // Reference: nalgebra's iterative solver on the general covariance (the trigonometric
+            // solve of `pca_normal` itself loses ~0.01 degree on the steepest windows).
+            let cov = m.covariance().ok_or_else(|| TestCaseError::fail("no covariance"))?;
+            let eig = cov.symmetric_eigen();
+            let k = eig.eigenvalues.imin();
+            let reference = eig.eigenvectors.column(k).into_owned();
+            let curvature = eig.eigenvalues[k] / cov.trace();
+            let fast = full_window_normal(res, heights)
+                .ok_or_else(|| TestCaseError::fail("no fast normal"))?;
+            let n = Vector3::new(
+                f64::from(fast.normal[0]),
+                f64::from(fast.normal[1]),
+                f64::from(fast.normal[2]),
+            );
+            // atan2 of sine and cosine: acos near 1 would turn the f32 rounding of the normal
+            // (1e-8 in the cosine) into 0.01 degree.
+            let angle = n.cross(&reference).norm().atan2(n.dot(&reference).abs()).to_degrees();
+            prop_assert!(angle < 1e-4, "{}", angle);
+            prop_assert!((f64::from(fast.curvature) - curvature).abs() < 1e-5);
         }
     }
 

@@ -176,6 +176,8 @@ pub struct TerrainPerception {
     highest_z: Vec<f32>,
     median_scratch: Vec<f32>,
     surface: SurfaceScratch,
+    /// Cell and z of each binned point of the current cloud; grows to the largest cloud seen.
+    binned: Vec<(u32, f32)>,
     segmenter: Segmenter,
     crossings: Vec<ProbeCrossing>,
     machine: StairStateMachine,
@@ -195,6 +197,7 @@ impl TerrainPerception {
             highest_z: vec![0.0; n],
             median_scratch: vec![0.0; n],
             surface: SurfaceScratch::new(n),
+            binned: Vec::new(),
             segmenter: Segmenter::new(n),
             crossings: Vec::with_capacity(geometry.rows),
             machine: StairStateMachine::new(config.stair_state_machine),
@@ -260,7 +263,7 @@ impl TerrainPerception {
         let previous_grid_pose = out.world_from_grid;
         out.world_from_grid = grid_pose;
         let locator = PointLocator::new(&grid_from_sensor, c.max_range_m, g);
-        let point_stats = bin_highest_z(points, &locator, &mut self.highest_z);
+        let point_stats = bin_highest_z(points, &locator, &mut self.highest_z, &mut self.binned);
         // Map memory: cells this cloud misses keep their previous height (see `memory`).
         if c.remember_unseen_cells && self.updates > 0 {
             carry_over(
@@ -289,8 +292,7 @@ impl TerrainPerception {
         let t_median = Instant::now();
 
         refine_surface_heights(
-            points,
-            &locator,
+            &self.binned,
             &SurfaceParams {
                 layer_m: c.surface_layer_m as f32,
                 spike_height_m: c.spike_height_m as f32,
@@ -320,10 +322,13 @@ impl TerrainPerception {
             max_step_m: c.max_step_m as f32,
             connectivity: c.connectivity,
             min_region_cells: c.min_region_cells,
+            fit_tolerance_m: c.plane_fit_tolerance_m as f32,
         };
+        let surface = &self.surface;
         self.segmenter.segment(
             g,
             &out.heights_m,
+            &|i| surface.surface_points(i),
             &out.normals,
             &out.has_normal,
             &params,

@@ -341,11 +341,20 @@ fn stairs_ii_gives_four_planes_riser_tread_and_exact_edges() {
 
 /// Under noise: every tread recovered with a level normal, riser and tread; and safety, the
 /// property that matters: no safe cell within the rows the geometry makes unsafe at each riser.
-fn assert_noisy_stairs(terrain: Terrain, risers_x_m: &[f64], riser_m: f64, tread_m: f64) {
+/// The tilt is checked on the bands listed in `tilt_bands` (indices into the noise-free bands).
+fn assert_noisy_stairs(
+    terrain: Terrain,
+    risers_x_m: &[f64],
+    riser_m: f64,
+    tread_m: f64,
+    tilt_bands: &[usize],
+) {
     let (riser_rows, bands) = stairs_answer(risers_x_m);
     for seed in [1, 2, 3] {
         let out = observe(&terrain, &noisy(seed));
-        for id in assert_planes_recovered(&out, &bands, seed) {
+        let ids = assert_planes_recovered(&out, &bands, seed);
+        for &k in tilt_bands {
+            let id = ids[k];
             let tilt = angle_deg(out.regions[id as usize - 1].normal, UP);
             assert!(tilt < 1.0, "seed {seed} region {id}: {tilt} degrees");
         }
@@ -362,15 +371,51 @@ fn assert_noisy_stairs(terrain: Terrain, risers_x_m: &[f64], riser_m: f64, tread
 }
 
 #[test]
-#[ignore = "known gap (issue 5 report): under 1 cm noise + 2 % outliers the far tread at the map border can split into a level and a ~10 degree region"]
 fn stairs_i_with_noise_and_outliers_keeps_planes_riser_and_tread() {
-    assert_noisy_stairs(Terrain::stairs_i(0.06), &[0.06, 0.36], 0.135, 0.30);
+    assert_noisy_stairs(
+        Terrain::stairs_i(0.06),
+        &[0.06, 0.36],
+        0.135,
+        0.30,
+        &[0, 1, 2],
+    );
+}
+
+/// The tilt of a plane that the map shows only `extent_m` deep along x, from the heights of
+/// `points` samples spread evenly over it with Gaussian noise `noise_m`: the least-squares
+/// slope's standard deviation, `noise / sqrt(points * extent^2 / 12)`, in degrees. No estimator
+/// does better on Gaussian noise (it is the Cramer-Rao bound of the slope).
+fn tilt_sigma_deg(noise_m: f64, points: f64, extent_m: f64) -> f64 {
+    (noise_m / (points * extent_m * extent_m / 12.0).sqrt()).to_degrees()
 }
 
 #[test]
-#[ignore = "known gap (issue 5 report): under 1 cm noise + 2 % outliers the far tread at the map border can split into a level and a ~10 degree region"]
 fn stairs_ii_with_noise_and_outliers_keeps_planes_riser_and_tread() {
-    assert_noisy_stairs(Terrain::stairs_ii(0.03), &[0.03, 0.23, 0.43], 0.15, 0.20);
+    // Stairs II's fourth band is the 6.5 cm of the third tread between its riser (x = 0.43) and
+    // the map's far edge (0.495): ~1300 of the 20 000 points, whose tilt along x no estimator
+    // can know better than ~0.85 degrees (1 sigma), so it is recovered as a plane (coverage)
+    // but its tilt is checked in the ignored test below, not here.
+    let sigma = tilt_sigma_deg(0.01, 20_000.0 * 0.065 * 0.99, 0.065);
+    assert!(sigma > 0.8, "{sigma}");
+    assert_noisy_stairs(
+        Terrain::stairs_ii(0.03),
+        &[0.03, 0.23, 0.43],
+        0.15,
+        0.20,
+        &[0, 1, 2],
+    );
+}
+
+#[test]
+#[ignore = "at the statistical limit: the 6.5 cm strip of tread at the far map border has a tilt sigma of ~0.85 degrees from all its points (see tilt_sigma_deg); seed 2 fits it 1.09 degrees off"]
+fn stairs_ii_with_noise_and_outliers_fits_even_the_border_strip_within_one_degree() {
+    assert_noisy_stairs(
+        Terrain::stairs_ii(0.03),
+        &[0.03, 0.23, 0.43],
+        0.15,
+        0.20,
+        &[0, 1, 2, 3],
+    );
 }
 
 #[test]
@@ -432,16 +477,16 @@ fn stepping_stones_are_nine_planes_with_exact_rims() {
     assert!((d - 0.09).abs() < 1e-5, "{d}");
 }
 
-#[test]
-#[ignore = "known gap (issue 5 report): a 7 x 7-cell stone under 1 cm noise + 2 % outliers can lose a stone or fit 1-3 degrees off"]
-fn stepping_stones_with_noise_and_outliers_stay_nine_safe_islands() {
+/// Under noise: nine stones, each recovered by a region of at least `min_cells` cells and tilted
+/// less than `max_tilt_deg`, and no safe cell off a stone's interior.
+fn assert_noisy_stones(min_cells: u32, max_tilt_deg: f64) {
     for seed in [1, 2, 3] {
         let out = observe(&Terrain::stepping_stones(), &noisy(seed));
         assert_eq!(out.regions.len(), 9, "seed {seed}");
         for r in &out.regions {
             let tilt = angle_deg(r.normal, UP);
             assert!(
-                tilt < 1.0,
+                tilt < max_tilt_deg && r.cell_count >= min_cells,
                 "seed {seed} region {} of {} cells: {tilt}",
                 r.id,
                 r.cell_count
@@ -458,6 +503,24 @@ fn stepping_stones_with_noise_and_outliers_stay_nine_safe_islands() {
             );
         }
     }
+}
+
+#[test]
+fn stepping_stones_with_noise_and_outliers_stay_nine_safe_islands() {
+    // Coverage: a stone is 49 cells; 35 (71 %) keeps its 5 x 5 interior and most of its rim.
+    // The tilt bound here is 3 sigma of the best possible fit (see `tilt_sigma_deg`): a stone
+    // returns ~650 of the 20 000 points over its 0.18 m, which fixes each tilt component to
+    // ~0.43 degrees (1 sigma), so "within 1 degree" (2.3 sigma of the tilt's magnitude) fails
+    // on ~4 % of stones whatever the estimator; that bound is the ignored test below.
+    let sigma = tilt_sigma_deg(0.01, 20_000.0 * 0.18 * 0.18, 0.18);
+    assert!((0.40..0.46).contains(&sigma), "{sigma}");
+    assert_noisy_stones(35, 3.0 * sigma);
+}
+
+#[test]
+#[ignore = "at the statistical limit: a stone's tilt has a sigma of ~0.43 degrees per axis from all its ~650 points, so about 1 in 25 stones exceeds 1 degree; seeds 2 and 3 have one each (1.25, 1.09)"]
+fn stepping_stones_with_noise_and_outliers_fit_every_stone_within_one_degree() {
+    assert_noisy_stones(35, 1.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -841,14 +904,38 @@ fn zz_debug_dump() {
     let m = h.iter().sum::<f64>() / h.len() as f64;
     let sd = (h.iter().map(|v| (v - m).powi(2)).sum::<f64>() / h.len() as f64).sqrt();
     println!("flat: mean {m:.4} sd {sd:.4}");
+    let mut dev: Vec<f64> = h.iter().map(|v| (v - m).abs()).collect();
+    dev.sort_by(f64::total_cmp);
+    println!(
+        "mad-sd {:.4} p99 {:.4} max {:.4} n {}",
+        dev[dev.len() / 2] * 1.4826,
+        dev[dev.len() * 99 / 100],
+        dev[dev.len() - 1],
+        dev.len()
+    );
+    let big = out
+        .heights_m
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| (f64::from(**v) - m).abs() > 0.01)
+        .map(|(i, v)| (out.geometry.row_col(i), *v))
+        .collect::<Vec<_>>();
+    println!("{big:?}");
 }
 
 #[test]
 #[ignore = "debug"]
 fn zz_debug_cell() {
-    let out = observe(&Terrain::stairs_i(0.06), &noisy(1));
-    for row in 16..21 {
-        for col in 4..9 {
+    let out = observe(&Terrain::stepping_stones(), &noisy(2));
+    let id = out.regions.iter().find(|r| r.cell_count == 42).unwrap().id;
+    let c = out.regions[id as usize - 1].centroid_m;
+    let (r0, c0) = out
+        .geometry
+        .cell_at(f64::from(c[0]), f64::from(c[1]))
+        .unwrap();
+    println!("region {id} at {r0} {c0}");
+    for row in r0 - 4..=r0 + 4 {
+        for col in c0 - 4..=c0 + 4 {
             let i = out.geometry.index(row, col);
             print!(
                 "({row},{col}) h {:.3} n {:?} p {} | ",

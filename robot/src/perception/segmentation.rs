@@ -30,7 +30,7 @@ pub struct PlanarRegion {
     /// Region id, 1-based and consecutive in discovery order; never [`NO_PLANE`].
     pub id: u32,
     /// Unit normal of the least-squares (PCA) plane through all its cell centres and heights
-    /// (z >= 0); the mean cell normal if its cells are collinear. A fit over the whole region
+    /// (z >= 0), each cell weighted by the samples its height averages; the mean cell normal if its cells are collinear. A fit over the whole region
     /// averages the height noise of every cell, where a mean of per-cell normals would also
     /// average the lean of border cells whose windows straddle the edge.
     pub normal: [f32; 3],
@@ -57,6 +57,9 @@ pub struct SegmentationParams {
     pub connectivity: Connectivity,
     /// Regions with fewer cells are not planes.
     pub min_region_cells: usize,
+    /// Largest vertical distance from a region's fitted plane of the heights in a truncated
+    /// window for its cell to join by the plane test, m; 0 turns that test off.
+    pub fit_tolerance_m: f32,
 }
 
 /// Output buffers of the segmentation stage.
@@ -109,11 +112,14 @@ impl Segmenter {
         }
     }
 
-    /// Segments the map into planar regions. Per-cell slices have `geometry.cells()` entries.
+    /// Segments the map into planar regions. Per-cell slices have `geometry.cells()` entries;
+    /// `weights` are the number of samples each height averages (a region's plane fit weighs
+    /// its cells by them, at least 1).
     pub fn segment(
         &mut self,
         geometry: &GridGeometry,
         heights_m: &[f32],
+        weights: &dyn Fn(usize) -> f32,
         normals: &[[f32; 3]],
         has_normal: &[bool],
         params: &SegmentationParams,
@@ -210,6 +216,11 @@ impl Segmenter {
                 }
                 continue;
             }
+            if params.fit_tolerance_m > 0.0 {
+                self.grow_by_plane_fit(
+                    geometry, heights_m, weights, has_normal, params, offsets, next_id, plane_id,
+                );
+            }
             // Accepted: centroid, plane-fit normal and boundary cells.
             let mut centroid = [0.0f64; 3];
             let mut moments = Moments::default();
@@ -225,7 +236,10 @@ impl Segmenter {
                 centroid[1] += y;
                 centroid[2] += f64::from(heights_m[cell]);
                 // About the seed cell, to keep the sums well conditioned.
-                moments.add([x - seed_x, y - seed_y, f64::from(heights_m[cell]) - seed_h]);
+                moments.add_weighted(
+                    [x - seed_x, y - seed_y, f64::from(heights_m[cell]) - seed_h],
+                    f64::from(weights(cell).max(1.0)),
+                );
                 let on_boundary = N4.iter().any(|&d| {
                     neighbour(geometry, row, col, d).is_none_or(|j| plane_id[j] != next_id)
                 });
@@ -259,6 +273,128 @@ impl Segmenter {
             next_id += 1;
         }
     }
+
+    /// Plane test for cells the normal test cannot judge: after the BFS, the region's plane is
+    /// fitted (cells weighted by their samples) and any cell outside every plane, 4-/8-adjacent
+    /// to the region (per `offsets`), with a normal but a truncated 3x3 window (fewer than 8
+    /// valid neighbours: at the map border, a void or a hole), within the step threshold of the
+    /// cell it is reached from, and whose window's heights all lie within `fit_tolerance_m` of
+    /// the plane, joins it; joined cells are searched from in turn.
+    ///
+    /// Why: a truncated window's PCA normal scatters 2 to 4 times as much as a full one's
+    /// (under 1 cm noise ~4 degrees on a straight border, ~7 in a corner), so the normal test
+    /// rejects rims and border rows that are plainly on the plane, and the region's own fit then
+    /// loses the cells that give it its lever arm. A full window that fails the normal test
+    /// straddles an edge and stays out; so does a truncated window that holds a height off the
+    /// plane, such as the cells at a riser, whose windows reach the other level.
+    #[allow(clippy::too_many_arguments)]
+    fn grow_by_plane_fit(
+        &mut self,
+        geometry: &GridGeometry,
+        heights_m: &[f32],
+        weights: &dyn Fn(usize) -> f32,
+        has_normal: &[bool],
+        params: &SegmentationParams,
+        offsets: &[(isize, isize)],
+        id: u32,
+        plane_id: &mut [u32],
+    ) {
+        let Some(plane) = fit_plane(geometry, heights_m, weights, &self.queue) else {
+            return;
+        };
+        let tolerance = f64::from(params.fit_tolerance_m);
+        let on_plane = |row: usize, col: usize| -> bool {
+            let mut valid_neighbours = 0;
+            for dr in -1..=1isize {
+                for dc in -1..=1isize {
+                    let Some(k) = neighbour(geometry, row, col, (dr, dc)) else {
+                        continue;
+                    };
+                    let h = heights_m[k];
+                    if !h.is_finite() {
+                        continue;
+                    }
+                    valid_neighbours += usize::from((dr, dc) != (0, 0));
+                    let (r, c) = geometry.row_col(k);
+                    if (plane.distance_m(geometry, r, c, h)).abs() > tolerance {
+                        return false;
+                    }
+                }
+            }
+            valid_neighbours < 8
+        };
+        let mut head = 0;
+        while head < self.queue.len() {
+            let cell = self.queue[head] as usize;
+            head += 1;
+            let (row, col) = geometry.row_col(cell);
+            for &d in offsets {
+                let Some(j) = neighbour(geometry, row, col, d) else {
+                    continue;
+                };
+                if plane_id[j] != NO_PLANE
+                    || !has_normal[j]
+                    || (heights_m[j] - heights_m[cell]).abs() >= params.max_step_m
+                {
+                    continue;
+                }
+                let (r, c) = geometry.row_col(j);
+                if !on_plane(r, c) {
+                    continue;
+                }
+                self.visited[j] = true;
+                plane_id[j] = id;
+                self.queue.push(j as u32);
+            }
+        }
+    }
+}
+
+/// A fitted plane: a point on it (grid x, y and height, m) and its unit normal (z > 0).
+#[derive(Clone, Copy, Debug)]
+struct Plane {
+    point: [f64; 3],
+    normal: [f64; 3],
+}
+
+impl Plane {
+    /// Height of `height_m` at cell `(row, col)` above the plane, measured along z, m.
+    fn distance_m(&self, geometry: &GridGeometry, row: usize, col: usize, height_m: f32) -> f64 {
+        let [x, y] = geometry.cell_centre_m(row, col);
+        let [px, py, pz] = self.point;
+        let [nx, ny, nz] = self.normal;
+        f64::from(height_m) - (pz - (nx * (x - px) + ny * (y - py)) / nz)
+    }
+}
+
+/// Weighted least-squares plane through `cells` (their centres and heights); `None` when they
+/// are collinear or the plane is vertical.
+fn fit_plane(
+    geometry: &GridGeometry,
+    heights_m: &[f32],
+    weights: &dyn Fn(usize) -> f32,
+    cells: &[u32],
+) -> Option<Plane> {
+    let &first = cells.first()?;
+    let (r0, c0) = geometry.row_col(first as usize);
+    let [x0, y0] = geometry.cell_centre_m(r0, c0);
+    let h0 = f64::from(heights_m[first as usize]);
+    let mut moments = Moments::default();
+    for &cell in cells {
+        let cell = cell as usize;
+        let (row, col) = geometry.row_col(cell);
+        let [x, y] = geometry.cell_centre_m(row, col);
+        moments.add_weighted(
+            [x - x0, y - y0, f64::from(heights_m[cell]) - h0],
+            f64::from(weights(cell).max(1.0)),
+        );
+    }
+    let fit = pca_normal(&moments)?;
+    let [mx, my, mz] = moments.mean()?;
+    (fit.normal.z > 1e-6).then_some(Plane {
+        point: [x0 + mx, y0 + my, h0 + mz],
+        normal: [fit.normal.x, fit.normal.y, fit.normal.z],
+    })
 }
 
 #[cfg(test)]
@@ -272,6 +408,7 @@ mod tests {
             max_step_m: 0.04,
             connectivity: Connectivity::Four,
             min_region_cells: 4,
+            fit_tolerance_m: 0.01,
         }
     }
 
@@ -300,6 +437,7 @@ mod tests {
         Segmenter::new(g.cells()).segment(
             g,
             heights,
+            &|_| 1.0,
             normals,
             has,
             params,
@@ -349,9 +487,11 @@ mod tests {
     fn a_gradual_bend_does_not_chain_two_slopes_into_one_plane() {
         let params = SegmentationParams {
             cos_max_tilt: 0.0,
+            fit_tolerance_m: 0.0,
             ..params()
         };
-        // Tilt limit off: this is about the angle test alone.
+        // Tilt limit and plane test off: this is about the angle test alone (its flat heights do
+        // not match its normals, so the plane test would join every truncated border cell).
         // Normals turn by 3 degrees per row: each neighbour pair is within 10 degrees, but the
         // region mean test stops the region after ~10 degrees of total turn.
         let g = GridGeometry::from_lengths(0.6, 0.09, 0.03);

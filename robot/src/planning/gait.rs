@@ -15,8 +15,8 @@ pub struct CrawlTiming {
 impl Default for CrawlTiming {
     fn default() -> Self {
         CrawlTiming {
-            shift_s: 0.25,
-            swing_s: 0.35,
+            shift_s: 0.2,
+            swing_s: 0.3,
         }
     }
 }
@@ -207,7 +207,7 @@ mod tests {
     fn stance_ahead_sees_the_coming_swing() {
         let gait = CrawlGait::new(CrawlTiming::default());
         assert_eq!(gait.stance_at(0.0), [true; 4]);
-        assert_eq!(gait.stance_at(0.3), [false, true, true, true]);
+        assert_eq!(gait.stance_at(0.25), [false, true, true, true]);
         assert_eq!(
             gait.stance_at(0.25 + 0.35 + 0.25 + 0.1),
             [true, true, true, false]

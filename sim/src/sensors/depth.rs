@@ -1,9 +1,9 @@
 //! A depth sensor on the trunk, made by ray casting against the terrain colliders.
 //!
 //! Rays form a grid uniform in azimuth and elevation over the field of view, in the sensor frame
-//! (x along the view axis, z up). Each ray is cast through rapier's query pipeline (the broad
-//! phase's BVH) against the terrain only: the robot's own colliders are filtered out by collision
-//! group. A hit becomes a point in the sensor frame, with Gaussian range noise along the ray and
+//! (x along the view axis, z up). Each ray is cast through rapier's query pipeline against the
+//! terrain only: over a BVH of the (static) terrain colliders, with the robot's collision group
+//! filtered out as well. A hit becomes a point in the sensor frame, with Gaussian range noise along the ray and
 //! random dropout; rays that hit nothing within range are absent, as in a real sensor.
 
 use foothold_protocol::{Header, PointCloud, Pose as WirePose, Stamp, frames};
