@@ -49,7 +49,18 @@ fn main() {
         state_period_s: 0.002,
         ..RobotConfig::default()
     };
-    let mut shadow = StateEstimator::new(config.estimator.clone(), &model).unwrap();
+    let mut shadow_config = config.estimator.clone();
+    if let Some(v) = env_f64("ACC_NOISE") {
+        shadow_config.acceleration_noise_mps2_per_sqrt_hz = v;
+    }
+    if let Some(v) = env_f64("STANCE_NOISE") {
+        shadow_config.stance_foot_noise_m_per_sqrt_s = v;
+    }
+    if let Some(v) = env_f64("VEL_NOISE") {
+        shadow_config.foot_velocity_noise_mps = v;
+    }
+    let slip_oracle_mps = env_f64("SLIP_ORACLE");
+    let mut shadow = StateEstimator::new(shadow_config, &model).unwrap();
     let contact_estimator = ContactEstimator::new(ContactConfig::default(), &model).unwrap();
     let mut robot = RobotController::new(model.clone(), config).unwrap();
     let _ = robot.control(&sim.control_input());
@@ -88,6 +99,16 @@ fn main() {
                 }
                 _ => planned,
             };
+            let mut contact = contact;
+            if let Some(limit) = slip_oracle_mps {
+                let dt = last_t.map_or(0.002, |last| (t - last).max(1e-6));
+                for leg in 0..4 {
+                    let d = diff(&previous_feet[leg], &truth.foot_in_world_m[leg]);
+                    if norm(&d) / dt > limit {
+                        contact[leg] = false;
+                    }
+                }
+            }
             match last_t {
                 None => {
                     let mut pose = BodyState::from_ground_truth(truth).unwrap().world_from_body;

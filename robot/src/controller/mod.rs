@@ -116,7 +116,7 @@ impl RobotController {
         let perception = TerrainPerception::new(perception_config)?;
         let inertia = model.composite_inertia(&model.nominal_q());
         let mpc = Mpc::new(config.mpc, SrbBody::from_inertia(&inertia))?;
-        let estimator = StateEstimator::new(config.estimator.clone(), &model)
+        let estimator = StateEstimator::new(config.estimator, &model)
             .map_err(RobotBuildError::Estimator)?;
         let joints =
             JointController::new(model.clone(), config.joint).map_err(RobotBuildError::Joint)?;

@@ -11,7 +11,7 @@ use super::outbox::Outgoing;
 use super::reference::BodyMotion;
 use super::{RobotController, StateSourceKind};
 use crate::control::{JointControlInput, LegCommand, MpcInput, MpcStatus, SrbState};
-use crate::estimation::EstimatorInput;
+use crate::estimation::{EstimatorInput, JointReadings};
 use crate::messages;
 use crate::planning::{
     BodyPoseQuery, FootstepQuery, GaitPhase, SwingTrajectory, plan_body_pose, plan_foothold,
@@ -134,16 +134,32 @@ impl RobotController {
                 .reset(world_from_body, &joints.q)
                 .map_err(|err| InputError::Estimator(err.to_string()))?;
         } else if dt_s > 0.0 {
-            let contact = self.gait.phase().stance();
-            let estimator_input = EstimatorInput::from_messages(
+            // A planned stance foot is an anchor only once the joint torques show it carrying
+            // load: it may touch down late, or be unloaded (and dragged) while the body shifts.
+            let planned = self.gait.phase().stance();
+            let mut estimator_input = EstimatorInput::from_messages(
                 &self.model,
                 input.imu,
                 input.joints,
                 dt_s,
-                contact,
+                planned,
                 [None; 4],
             )
             .map_err(|err| InputError::Estimator(err.to_string()))?;
+            let readings = JointReadings::from_joint_state(&self.model, input.joints)
+                .map_err(|err| InputError::Estimator(err.to_string()))?;
+            if let Some(effort_nm) = readings.effort_nm {
+                estimator_input.contact = self
+                    .estimator
+                    .contact_estimator()
+                    .estimate(
+                        &estimator_input.world_from_body,
+                        &estimator_input.q_rad,
+                        &effort_nm,
+                        planned,
+                    )
+                    .contact;
+            }
             self.estimator
                 .update(&estimator_input)
                 .map_err(|err| InputError::Estimator(err.to_string()))?;

@@ -14,9 +14,15 @@ pub struct EstimatorConfig {
     /// Body position random walk beyond `v dt`, m/sqrt(s). Default 0.002.
     pub body_position_noise_m_per_sqrt_s: f64,
     /// Acceleration noise driving the body velocity (accelerometer noise, unmodelled bias and
-    /// orientation error times gravity), m/s^2/sqrt(Hz). Default 0.1.
+    /// orientation error times gravity), m/s^2/sqrt(Hz). Default 0.003: the simulator's IMU
+    /// (0.02 m/s^2 white accelerometer noise and 0.001 rad orientation noise, times gravity, at
+    /// 500 Hz) has about 0.001; three times that leaves room for a small bias. A larger value
+    /// hands the velocity to leg odometry, which reads the feet's stance slip (a few cm/s in
+    /// the simulator) as body motion.
     pub acceleration_noise_mps2_per_sqrt_hz: f64,
-    /// Random walk of a foot in contact (how much it may slip), m/sqrt(s). Default 0.002.
+    /// Random walk of a foot in contact (how much it may slip), m/sqrt(s). Default 0.01: the
+    /// simulated feet creep 1-3 cm/s under load, so a foot may move about a centimetre over a
+    /// second of stance; a smaller value makes the anchors drag the body estimate along.
     pub stance_foot_noise_m_per_sqrt_s: f64,
     /// Random walk of a foot in swing or just touching down, m/sqrt(s). Default 10 (the foot
     /// state then follows the leg kinematics and anchors nothing).
@@ -53,8 +59,8 @@ impl Default for EstimatorConfig {
         EstimatorConfig {
             gravity_mps2: 9.81,
             body_position_noise_m_per_sqrt_s: 0.002,
-            acceleration_noise_mps2_per_sqrt_hz: 0.1,
-            stance_foot_noise_m_per_sqrt_s: 0.002,
+            acceleration_noise_mps2_per_sqrt_hz: 0.003,
+            stance_foot_noise_m_per_sqrt_s: 0.01,
             swing_foot_noise_m_per_sqrt_s: 10.0,
             foot_position_noise_m: 0.004,
             foot_velocity_noise_mps: 0.05,

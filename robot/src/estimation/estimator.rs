@@ -5,6 +5,7 @@
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 use super::config::{EstimatorConfig, EstimatorError};
+use super::contact::{ContactConfig, ContactEstimator};
 use super::input::EstimatorInput;
 use super::kalman::{
     BODY_POSITION, BODY_VELOCITY, Gaussian, MeasurementMatrix, MeasurementVector, StateMatrix,
@@ -12,6 +13,9 @@ use super::kalman::{
 };
 use super::state::BodyState;
 use crate::kinematics::{LegKinematics, QuadrupedModel};
+
+/// Chi-square gate (3 degrees of freedom, 99.9 %) on a stance foot's odometry innovation.
+const SLIP_GATE_CHI2: f64 = 16.27;
 
 /// Contact phase of one leg, as the filter tracks it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,6 +45,7 @@ enum LegPhase {
 pub struct StateEstimator {
     config: EstimatorConfig,
     legs: [LegKinematics; 4],
+    contact: ContactEstimator,
     filter: Gaussian,
     phases: [LegPhase; 4],
     state: BodyState,
@@ -58,6 +63,7 @@ impl StateEstimator {
         Ok(StateEstimator {
             config,
             legs: model.legs().clone(),
+            contact: ContactEstimator::new(ContactConfig::default(), model)?,
             filter: Gaussian {
                 x: StateVector::zeros(),
                 p: StateMatrix::identity(),
@@ -182,6 +188,13 @@ impl StateEstimator {
         self.is_reset
     }
 
+    /// The contact confirmation for this model's legs (default [`ContactConfig`]): a planned
+    /// stance is fed to [`StateEstimator::update`] as contact only when the joint torques show
+    /// the foot carrying load (see the module docs).
+    pub fn contact_estimator(&self) -> &ContactEstimator {
+        &self.contact
+    }
+
     /// The settings.
     pub fn config(&self) -> &EstimatorConfig {
         &self.config
@@ -253,6 +266,7 @@ impl StateEstimator {
         let mut h = MeasurementMatrix::zeros();
         let mut z = MeasurementVector::zeros();
         let mut r_diagonal = MeasurementVector::repeat(1.0);
+        let mut slipped = [false; 4];
         let angular_velocity_in_body = input.angular_velocity_in_body_radps;
         for (leg, kinematics) in self.legs.iter().enumerate() {
             let (foot_in_body, jacobian) = kinematics.foot_and_jacobian(&input.q_rad[leg]);
@@ -271,11 +285,29 @@ impl StateEstimator {
             if settled[leg] {
                 let foot_velocity_in_body = jacobian * Vector3::from(input.qd_radps[leg])
                     + angular_velocity_in_body.cross(&foot_in_body);
+                let odometry = -(rotation * foot_velocity_in_body);
+                // Slip test: the odometry of a foot that slides disagrees with the IMU-propagated
+                // velocity; beyond the gate the foot is no anchor this step.
+                let innovation = odometry - predicted.x.fixed_rows::<3>(BODY_VELOCITY);
+                let mut s_leg = predicted
+                    .p
+                    .fixed_view::<3, 3>(BODY_VELOCITY, BODY_VELOCITY)
+                    .into_owned();
+                for i in 0..3 {
+                    s_leg[(i, i)] += c.foot_velocity_noise_mps.powi(2);
+                }
+                let slipping = s_leg
+                    .cholesky()
+                    .map(|ch| innovation.dot(&ch.solve(&innovation)) > SLIP_GATE_CHI2)
+                    .unwrap_or(false);
+                if slipping {
+                    slipped[leg] = true;
+                    continue;
+                }
                 let row = odometry_row(leg);
                 h.fixed_view_mut::<3, 3>(row, BODY_VELOCITY)
                     .fill_diagonal(1.0);
-                z.fixed_rows_mut::<3>(row)
-                    .copy_from(&(-(rotation * foot_velocity_in_body)));
+                z.fixed_rows_mut::<3>(row).copy_from(&odometry);
                 r_diagonal
                     .fixed_rows_mut::<3>(row)
                     .fill(c.foot_velocity_noise_mps.powi(2));
@@ -297,8 +329,16 @@ impl StateEstimator {
             .corrected(&h, &z, &r_diagonal)
             .map_err(EstimatorError::Numerical)?;
 
-        // Commit. Feet still settling hold their newest height.
+        // Commit. Feet still settling hold their newest height; a slipping foot settles anew
+        // where it now is (it follows the kinematics, then anchors again).
         for (leg, phase) in phases.iter_mut().enumerate() {
+            if slipped[leg] {
+                *phase = LegPhase::Stance {
+                    since_s: 0.0,
+                    held_z_m: corrected.x[foot_position(leg) + 2],
+                };
+                continue;
+            }
             if let LegPhase::Stance { held_z_m, .. } = phase
                 && !settled[leg]
             {

@@ -261,18 +261,22 @@ pub fn bin_highest_z(
         ..PointStats::default()
     };
     for &p in points {
-        match locator.fate(p) {
-            PointFate::Cell(i, z) => match highest_z.get_mut(i) {
-                Some(cell) => {
-                    *cell = cell.max(z);
-                    // i < cells <= MAX_CELLS_PER_AXIS^2 < 2^32.
-                    binned.push((i as u32, z));
-                }
-                None => stats.outside_map += 1,
+        // The common case first: `locate` drops every bad point too (a NaN fails its map test,
+        // an infinity its range test), and only dropped points are classified.
+        let located = locator
+            .locate(p)
+            .and_then(|(i, z)| Some((i, z, highest_z.get_mut(i)?)));
+        match located {
+            Some((i, z, cell)) => {
+                *cell = cell.max(z);
+                // i < cells <= MAX_CELLS_PER_AXIS^2 < 2^32.
+                binned.push((i as u32, z));
+            }
+            None => match locator.fate(p) {
+                PointFate::NonFinite => stats.non_finite += 1,
+                PointFate::OutOfRange => stats.out_of_range += 1,
+                PointFate::OutsideMap | PointFate::Cell(..) => stats.outside_map += 1,
             },
-            PointFate::NonFinite => stats.non_finite += 1,
-            PointFate::OutOfRange => stats.out_of_range += 1,
-            PointFate::OutsideMap => stats.outside_map += 1,
         }
     }
     stats.binned = binned.len();

@@ -168,11 +168,13 @@ pub struct CellNormal {
 /// direction at once cannot be a 3x3 of heights, so this only happens on degenerate input).
 #[inline]
 pub fn full_window_normal(res: f64, heights_m: [f32; 9]) -> Option<CellNormal> {
-    // Heights relative to the centre cell keep the sums well conditioned.
-    let own = f64::from(heights_m[4]);
-    let z = heights_m.map(|h| f64::from(h) - own);
-    let sum: f64 = z.iter().sum();
-    let sum_sq: f64 = z.iter().map(|v| v * v).sum();
+    // f32 throughout: heights relative to the centre cell are at most a riser (~0.3 m), and the
+    // rounding of the covariance (~1e-7 of `a`) moves the normal by ~1e-7 rad.
+    let res = res as f32;
+    let own = heights_m[4];
+    let z = heights_m.map(|h| h - own);
+    let sum: f32 = z.iter().sum();
+    let sum_sq: f32 = z.iter().map(|v| v * v).sum();
     // Row offsets -1, 0, 1 along x; column offsets along y.
     let sum_xz = res * ((z[6] + z[7] + z[8]) - (z[0] + z[1] + z[2]));
     let sum_yz = res * ((z[2] + z[5] + z[8]) - (z[0] + z[3] + z[6]));
@@ -186,13 +188,13 @@ pub fn full_window_normal(res: f64, heights_m: [f32; 9]) -> Option<CellNormal> {
     let nz = a - lambda_min;
     let norm = (b * b + c * c + nz * nz).sqrt();
     // nz >= 0 always; demand it separated from 0 by more than rounding of the spread a + d.
-    if !(nz > 1e-9 * (a + d) && norm.is_finite()) {
+    if !(nz > 1e-5 * (a + d) && norm.is_finite()) {
         return None;
     }
-    let trace = 2.0 * a + d;
+    let inv_norm = 1.0 / norm;
     Some(CellNormal {
-        normal: [(-b / norm) as f32, (-c / norm) as f32, (nz / norm) as f32],
-        curvature: (lambda_min / trace).clamp(0.0, 1.0) as f32,
+        normal: [-b * inv_norm, -c * inv_norm, nz * inv_norm],
+        curvature: (lambda_min / (2.0 * a + d)).clamp(0.0, 1.0),
     })
 }
 

@@ -17,7 +17,7 @@ use super::heightmap::{
 use super::median::{MedianParams, median_filter_3x3};
 use super::memory::carry_over;
 use super::normals::{NormalField, estimate_normals};
-use super::segmentation::{PlanarRegion, SegmentationParams, Segmenter, Segments};
+use super::segmentation::{CellData, PlanarRegion, SegmentationParams, Segmenter, Segments};
 use super::stairs::{ProbeCrossing, StairEstimate, StairParams, estimate_stairs};
 use super::state_machine::{
     StairMachineInput, StairState, StairStateMachine, count_foothold_candidates,
@@ -327,10 +327,12 @@ impl TerrainPerception {
         let surface = &self.surface;
         self.segmenter.segment(
             g,
-            &out.heights_m,
-            &|i| surface.surface_points(i),
-            &out.normals,
-            &out.has_normal,
+            &CellData {
+                heights_m: &out.heights_m,
+                weights: &|i| surface.surface_points(i),
+                normals: &out.normals,
+                has_normal: &out.has_normal,
+            },
             &params,
             Segments {
                 plane_id: &mut out.plane_id,

@@ -62,6 +62,19 @@ pub struct SegmentationParams {
     pub fit_tolerance_m: f32,
 }
 
+/// Per-cell inputs of the segmentation stage, `geometry.cells()` entries each.
+pub struct CellData<'a> {
+    /// Cell heights, m (NaN where invalid).
+    pub heights_m: &'a [f32],
+    /// Number of samples each height averages: a region's plane fit weighs its cells by them
+    /// (at least 1).
+    pub weights: &'a dyn Fn(usize) -> f32,
+    /// Unit normals.
+    pub normals: &'a [[f32; 3]],
+    /// True where a normal was estimated.
+    pub has_normal: &'a [bool],
+}
+
 /// Output buffers of the segmentation stage.
 pub struct Segments<'a> {
     /// Plane id per cell ([`NO_PLANE`] for none).
@@ -112,19 +125,20 @@ impl Segmenter {
         }
     }
 
-    /// Segments the map into planar regions. Per-cell slices have `geometry.cells()` entries;
-    /// `weights` are the number of samples each height averages (a region's plane fit weighs
-    /// its cells by them, at least 1).
+    /// Segments the map into planar regions.
     pub fn segment(
         &mut self,
         geometry: &GridGeometry,
-        heights_m: &[f32],
-        weights: &dyn Fn(usize) -> f32,
-        normals: &[[f32; 3]],
-        has_normal: &[bool],
+        cells: &CellData<'_>,
         params: &SegmentationParams,
         out: Segments<'_>,
     ) {
+        let &CellData {
+            heights_m,
+            weights,
+            normals,
+            has_normal,
+        } = cells;
         let Segments {
             plane_id,
             regions,
@@ -157,6 +171,7 @@ impl Segmenter {
             agreeing >= 3
         };
         let mut next_id: u32 = 1;
+        let cols = geometry.cols;
         let seeds = (0..geometry.cells()).chain(0..geometry.cells());
         for (k, seed) in seeds.enumerate() {
             let first_pass = k < geometry.cells();
@@ -166,38 +181,40 @@ impl Segmenter {
             if first_pass && !stable(seed) {
                 continue;
             }
+            // The queue holds `(row << 16) | col` (both < 4096): no division per cell.
+            let (seed_row, seed_col) = geometry.row_col(seed);
             self.queue.clear();
-            self.queue.push(seed as u32);
+            self.queue.push(pack(seed_row, seed_col));
             self.visited[seed] = true;
             plane_id[seed] = next_id;
+            let fit = RegionFit::new(geometry, heights_m, (seed_row, seed_col));
+            let mut moments = Moments::default();
+            fit.add(&mut moments, heights_m, weights, (seed_row, seed_col));
             let mut normal_sum = normals[seed].map(f64::from);
             let mut head = 0;
             while head < self.queue.len() {
-                let cell = self.queue[head] as usize;
+                let (row, col) = unpack(self.queue[head]);
                 head += 1;
-                let (row, col) = geometry.row_col(cell);
+                let cell = row * cols + col;
                 let own_height = heights_m[cell];
-                let sum_norm = (normal_sum[0] * normal_sum[0]
-                    + normal_sum[1] * normal_sum[1]
-                    + normal_sum[2] * normal_sum[2])
-                    .sqrt();
-                // Unit normals summed: the norm is >= 1 unless they cancel, which upward normals
-                // cannot; fall back to the own normal rather than divide by ~0.
-                let mean = if sum_norm > 1e-6 {
-                    normal_sum.map(|s| (s / sum_norm) as f32)
-                } else {
-                    normals[cell]
-                };
+                // "Within the angle of the running mean normal", as dot(n, sum) >= cos * |sum|:
+                // one square root per cell and no division. Upward unit normals never cancel,
+                // so |sum| >= 1.
+                let [sx, sy, sz] = normal_sum;
+                let sum_norm = (sx * sx + sy * sy + sz * sz).sqrt();
+                let sum = normal_sum.map(|v| v as f32);
+                let min_dot = params.cos_max_angle * sum_norm as f32;
                 for &d in offsets {
-                    let Some(j) = neighbour(geometry, row, col, d) else {
+                    let Some((r, c)) = step(geometry, row, col, d) else {
                         continue;
                     };
+                    let j = r * cols + c;
                     if self.visited[j] || !has_normal[j] {
                         continue;
                     }
                     let n = &normals[j];
                     if n[2] < params.cos_max_tilt
-                        || dot(n, &mean) < params.cos_max_angle
+                        || dot(n, &sum) < min_dot
                         || (heights_m[j] - own_height).abs() >= params.max_step_m
                     {
                         continue;
@@ -207,44 +224,44 @@ impl Segmenter {
                     for (sum, v) in normal_sum.iter_mut().zip(n) {
                         *sum += f64::from(*v);
                     }
-                    self.queue.push(j as u32);
+                    fit.add(&mut moments, heights_m, weights, (r, c));
+                    self.queue.push(pack(r, c));
                 }
             }
             if self.queue.len() < params.min_region_cells {
-                for &cell in &self.queue {
-                    plane_id[cell as usize] = NO_PLANE;
+                for &packed in &self.queue {
+                    let (row, col) = unpack(packed);
+                    plane_id[row * cols + col] = NO_PLANE;
                 }
                 continue;
             }
             if params.fit_tolerance_m > 0.0 {
                 self.grow_by_plane_fit(
-                    geometry, heights_m, weights, has_normal, params, offsets, next_id, plane_id,
+                    geometry,
+                    heights_m,
+                    weights,
+                    has_normal,
+                    params,
+                    offsets,
+                    (&fit, &mut moments),
+                    next_id,
+                    plane_id,
                 );
             }
             // Accepted: centroid, plane-fit normal and boundary cells.
-            let mut centroid = [0.0f64; 3];
-            let mut moments = Moments::default();
-            let (seed_row, seed_col) = geometry.row_col(seed);
-            let [seed_x, seed_y] = geometry.cell_centre_m(seed_row, seed_col);
-            let seed_h = f64::from(heights_m[seed]);
             let start = boundary_cells.len();
-            for &cell in &self.queue {
-                let cell = cell as usize;
-                let (row, col) = geometry.row_col(cell);
-                let [x, y] = geometry.cell_centre_m(row, col);
-                centroid[0] += x;
-                centroid[1] += y;
-                centroid[2] += f64::from(heights_m[cell]);
-                // About the seed cell, to keep the sums well conditioned.
-                moments.add_weighted(
-                    [x - seed_x, y - seed_y, f64::from(heights_m[cell]) - seed_h],
-                    f64::from(weights(cell).max(1.0)),
-                );
+            let mut centroid = [0.0f64; 3];
+            for &packed in &self.queue {
+                let (row, col) = unpack(packed);
+                centroid[0] += row as f64;
+                centroid[1] += col as f64;
+                centroid[2] += f64::from(heights_m[row * cols + col]);
                 let on_boundary = N4.iter().any(|&d| {
-                    neighbour(geometry, row, col, d).is_none_or(|j| plane_id[j] != next_id)
+                    step(geometry, row, col, d)
+                        .is_none_or(|(r, c)| plane_id[r * cols + c] != next_id)
                 });
                 if on_boundary {
-                    boundary_cells.push(cell as u32);
+                    boundary_cells.push((row * cols + col) as u32);
                 }
             }
             let count = self.queue.len();
@@ -265,7 +282,14 @@ impl Segmenter {
             regions.push(PlanarRegion {
                 id: next_id,
                 normal,
-                centroid_m: centroid.map(|s| (s / count as f64) as f32),
+                centroid_m: {
+                    let [row, col, h] = centroid.map(|v| v / count as f64);
+                    let [x, y] = [
+                        (row + 0.5) * geometry.resolution_m - 0.5 * geometry.length_x_m(),
+                        (col + 0.5) * geometry.resolution_m - 0.5 * geometry.length_y_m(),
+                    ];
+                    [x as f32, y as f32, h as f32]
+                },
                 cell_count: count as u32,
                 area_m2: count as f32 * res * res,
                 boundary: start..boundary_cells.len(),
@@ -279,7 +303,8 @@ impl Segmenter {
     /// to the region (per `offsets`), with a normal but a truncated 3x3 window (fewer than 8
     /// valid neighbours: at the map border, a void or a hole), within the step threshold of the
     /// cell it is reached from, and whose window's heights all lie within `fit_tolerance_m` of
-    /// the plane, joins it; joined cells are searched from in turn.
+    /// the plane, joins it; joined cells are searched from in turn (against the same plane) and
+    /// added to the region's moments.
     ///
     /// Why: a truncated window's PCA normal scatters 2 to 4 times as much as a full one's
     /// (under 1 cm noise ~4 degrees on a straight border, ~7 in a corner), so the normal test
@@ -296,105 +321,154 @@ impl Segmenter {
         has_normal: &[bool],
         params: &SegmentationParams,
         offsets: &[(isize, isize)],
+        (fit, moments): (&RegionFit, &mut Moments),
         id: u32,
         plane_id: &mut [u32],
     ) {
-        let Some(plane) = fit_plane(geometry, heights_m, weights, &self.queue) else {
+        let Some(plane) = fit.plane(moments) else {
             return;
         };
+        let cols = geometry.cols;
         let tolerance = f64::from(params.fit_tolerance_m);
         let on_plane = |row: usize, col: usize| -> bool {
+            let mut window = [(0usize, 0usize); 8];
             let mut valid_neighbours = 0;
-            for dr in -1..=1isize {
-                for dc in -1..=1isize {
-                    let Some(k) = neighbour(geometry, row, col, (dr, dc)) else {
-                        continue;
-                    };
-                    let h = heights_m[k];
-                    if !h.is_finite() {
-                        continue;
-                    }
-                    valid_neighbours += usize::from((dr, dc) != (0, 0));
-                    let (r, c) = geometry.row_col(k);
-                    if (plane.distance_m(geometry, r, c, h)).abs() > tolerance {
-                        return false;
-                    }
+            for d in N8 {
+                if let Some((r, c)) = step(geometry, row, col, d)
+                    && heights_m[r * cols + c].is_finite()
+                {
+                    window[valid_neighbours] = (r, c);
+                    valid_neighbours += 1;
                 }
             }
             valid_neighbours < 8
+                && std::iter::once((row, col))
+                    .chain(window[..valid_neighbours].iter().copied())
+                    .all(|(r, c)| {
+                        let h = heights_m[r * cols + c];
+                        fit.height_above(&plane, (r, c), h).abs() <= tolerance
+                    })
         };
         let mut head = 0;
         while head < self.queue.len() {
-            let cell = self.queue[head] as usize;
+            let (row, col) = unpack(self.queue[head]);
             head += 1;
-            let (row, col) = geometry.row_col(cell);
+            let cell = row * cols + col;
             for &d in offsets {
-                let Some(j) = neighbour(geometry, row, col, d) else {
+                let Some((r, c)) = step(geometry, row, col, d) else {
                     continue;
                 };
+                let j = r * cols + c;
                 if plane_id[j] != NO_PLANE
                     || !has_normal[j]
                     || (heights_m[j] - heights_m[cell]).abs() >= params.max_step_m
+                    || !on_plane(r, c)
                 {
-                    continue;
-                }
-                let (r, c) = geometry.row_col(j);
-                if !on_plane(r, c) {
                     continue;
                 }
                 self.visited[j] = true;
                 plane_id[j] = id;
-                self.queue.push(j as u32);
+                fit.add(moments, heights_m, weights, (r, c));
+                self.queue.push(pack(r, c));
             }
         }
     }
 }
 
-/// A fitted plane: a point on it (grid x, y and height, m) and its unit normal (z > 0).
+#[inline]
+fn pack(row: usize, col: usize) -> u32 {
+    // row, col < MAX_CELLS_PER_AXIS = 4096 < 2^16.
+    ((row as u32) << 16) | col as u32
+}
+
+#[inline]
+fn unpack(packed: u32) -> (usize, usize) {
+    ((packed >> 16) as usize, (packed & 0xFFFF) as usize)
+}
+
+/// The neighbour of `(row, col)` at offset `d`, if on the map.
+#[inline]
+fn step(
+    geometry: &GridGeometry,
+    row: usize,
+    col: usize,
+    d: (isize, isize),
+) -> Option<(usize, usize)> {
+    let r = row.checked_add_signed(d.0)?;
+    let c = col.checked_add_signed(d.1)?;
+    (r < geometry.rows && c < geometry.cols).then_some((r, c))
+}
+
+/// A fitted plane in a [`RegionFit`]'s local frame: a point on it and its unit normal (z > 0).
 #[derive(Clone, Copy, Debug)]
 struct Plane {
     point: [f64; 3],
     normal: [f64; 3],
 }
 
-impl Plane {
-    /// Height of `height_m` at cell `(row, col)` above the plane, measured along z, m.
-    fn distance_m(&self, geometry: &GridGeometry, row: usize, col: usize, height_m: f32) -> f64 {
-        let [x, y] = geometry.cell_centre_m(row, col);
-        let [px, py, pz] = self.point;
-        let [nx, ny, nz] = self.normal;
-        f64::from(height_m) - (pz - (nx * (x - px) + ny * (y - py)) / nz)
-    }
+/// Accumulates a region's weighted plane fit in a frame at its seed cell (x, y from the seed's
+/// centre, heights from the seed's), which keeps the sums well conditioned.
+#[derive(Clone, Copy, Debug)]
+struct RegionFit {
+    origin: (usize, usize),
+    origin_height_m: f64,
+    resolution_m: f64,
+    cols: usize,
 }
 
-/// Weighted least-squares plane through `cells` (their centres and heights); `None` when they
-/// are collinear or the plane is vertical.
-fn fit_plane(
-    geometry: &GridGeometry,
-    heights_m: &[f32],
-    weights: &dyn Fn(usize) -> f32,
-    cells: &[u32],
-) -> Option<Plane> {
-    let &first = cells.first()?;
-    let (r0, c0) = geometry.row_col(first as usize);
-    let [x0, y0] = geometry.cell_centre_m(r0, c0);
-    let h0 = f64::from(heights_m[first as usize]);
-    let mut moments = Moments::default();
-    for &cell in cells {
-        let cell = cell as usize;
-        let (row, col) = geometry.row_col(cell);
-        let [x, y] = geometry.cell_centre_m(row, col);
+impl RegionFit {
+    fn new(geometry: &GridGeometry, heights_m: &[f32], (row, col): (usize, usize)) -> Self {
+        Self {
+            origin: (row, col),
+            origin_height_m: f64::from(heights_m[geometry.index(row, col)]),
+            resolution_m: geometry.resolution_m,
+            cols: geometry.cols,
+        }
+    }
+
+    #[inline]
+    fn local(&self, (row, col): (usize, usize), height_m: f32) -> [f64; 3] {
+        [
+            (row as f64 - self.origin.0 as f64) * self.resolution_m,
+            (col as f64 - self.origin.1 as f64) * self.resolution_m,
+            f64::from(height_m) - self.origin_height_m,
+        ]
+    }
+
+    /// Adds cell `(row, col)` with its weight (at least 1).
+    #[inline]
+    fn add(
+        &self,
+        moments: &mut Moments,
+        heights_m: &[f32],
+        weights: &dyn Fn(usize) -> f32,
+        (row, col): (usize, usize),
+    ) {
+        let i = row * self.cols + col;
         moments.add_weighted(
-            [x - x0, y - y0, f64::from(heights_m[cell]) - h0],
-            f64::from(weights(cell).max(1.0)),
+            self.local((row, col), heights_m[i]),
+            f64::from(weights(i).max(1.0)),
         );
     }
-    let fit = pca_normal(&moments)?;
-    let [mx, my, mz] = moments.mean()?;
-    (fit.normal.z > 1e-6).then_some(Plane {
-        point: [x0 + mx, y0 + my, h0 + mz],
-        normal: [fit.normal.x, fit.normal.y, fit.normal.z],
-    })
+
+    /// The least-squares plane of `moments`; `None` for collinear cells or a vertical plane.
+    fn plane(&self, moments: &Moments) -> Option<Plane> {
+        let fit = pca_normal(moments)?;
+        let point = moments.mean()?;
+        (fit.normal.z > 1e-6).then_some(Plane {
+            point,
+            normal: [fit.normal.x, fit.normal.y, fit.normal.z],
+        })
+    }
+
+    /// Height of `height_m` at cell `(row, col)` above `plane`, along z, m.
+    #[inline]
+    fn height_above(&self, plane: &Plane, cell: (usize, usize), height_m: f32) -> f64 {
+        let [x, y, z] = self.local(cell, height_m);
+        let [px, py, pz] = plane.point;
+        let [nx, ny, nz] = plane.normal;
+        z - (pz - (nx * (x - px) + ny * (y - py)) / nz)
+    }
 }
 
 #[cfg(test)]
@@ -436,10 +510,12 @@ mod tests {
         };
         Segmenter::new(g.cells()).segment(
             g,
-            heights,
-            &|_| 1.0,
-            normals,
-            has,
+            &CellData {
+                heights_m: heights,
+                weights: &|_| 1.0,
+                normals,
+                has_normal: has,
+            },
             params,
             Segments {
                 plane_id: &mut r.plane_id,

@@ -278,22 +278,24 @@ mod tests {
     #[test]
     fn low_friction_reduces_the_com_motion_but_keeps_it_supported() {
         let config = BodyPoseConfig::default();
-        let start = Vector2::new(0.0, 0.0);
-        let moved = |mu| {
-            let pose = plan_body_pose(&config, &query(StairState::OnGround, 0, mu));
+        // LF (about to swing) sits back, so the centre of the four feet, (-0.095, 0), is 4.9 cm
+        // inside the triangle RF-LB-RB and no clamp interferes with the friction scaling.
+        let mut q = query(StairState::OnGround, 0, 0.8);
+        q.feet_in_world[0] = Vector3::new(-0.18, 0.12, 0.0);
+        q.world_from_body = Isometry3::translation(-0.15, -0.05, 0.3);
+        let start = Vector2::new(-0.15, -0.05);
+        let moved = |config: &BodyPoseConfig, mu| {
+            let pose = plan_body_pose(config, &BodyPoseQuery { mu, ..q });
             assert!(pose.support_margin_m >= config.support_margin_m - 1e-9);
             (pose.world_from_body.translation.vector.xy() - start).norm()
         };
-        assert!(moved(0.2) < moved(0.8));
+        // 1 - lambda_frict (1 - 0.2 / 0.8) = 0.8125 of the motion at mu = 0.2.
+        assert!((moved(&config, 0.2) / moved(&config, 0.8) - 0.8125).abs() < 1e-9);
         let baseline = BodyPoseConfig {
             friction_aware: false,
             ..config.clone()
         };
-        let b = |mu| {
-            let pose = plan_body_pose(&baseline, &query(StairState::OnGround, 0, mu));
-            pose.world_from_body.translation.vector.xy().norm()
-        };
-        assert!((b(0.2) - b(0.8)).abs() < 1e-12);
+        assert!((moved(&baseline, 0.2) - moved(&baseline, 0.8)).abs() < 1e-12);
     }
 
     #[test]

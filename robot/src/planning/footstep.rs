@@ -231,3 +231,81 @@ fn top_k(candidates: &[Candidate]) -> impl Iterator<Item = usize> {
         .filter(|(_, i)| *i != usize::MAX)
         .map(|(_, i)| i)
 }
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Isometry3, Translation3};
+
+    use super::*;
+    use crate::kinematics::QuadrupedModel;
+    use crate::perception::{PerceptionConfig, TerrainPerception, synthetic};
+
+    /// Stairs II (tread 0.20 m, riser 0.15 m) seen from a body 0.35 m above the first tread.
+    fn stairs_ii_map() -> TerrainPerception {
+        let terrain = synthetic::Terrain::stairs_ii(0.1);
+        let world_from_body = synthetic::body_pose_over(&terrain, [0.0, 0.0], 0.35, 0.0, 0.0);
+        let body_from_sensor = synthetic::example_body_from_sensor();
+        let config = synthetic::CloudConfig {
+            points: 40_000,
+            ..synthetic::CloudConfig::default()
+        };
+        let mut points = Vec::new();
+        synthetic::generate_cloud(&terrain, &config, &world_from_body, &body_from_sensor, &mut points);
+        let mut perception = TerrainPerception::new(PerceptionConfig::default()).expect("config");
+        perception
+            .update(&points, &body_from_sensor, &world_from_body)
+            .expect("update");
+        perception
+    }
+
+    #[test]
+    fn the_footstep_planner_never_picks_an_edge_cell_on_stairs_ii() {
+        let perception = stairs_ii_map();
+        let terrain = perception.output();
+        let model = QuadrupedModel::canine().expect("canine");
+        let g = &terrain.geometry;
+        let mut candidates = Vec::new();
+        let mut chosen = 0;
+        // Nominal footholds on a 2 cm lattice over the front half of the map, nosings included.
+        for ix in 0..20 {
+            for iy in -10..=10 {
+                let nominal = [0.05 + ix as f64 * 0.02, iy as f64 * 0.02];
+                let leg = if iy >= 0 { model.leg(foothold_protocol::Leg::LF) } else { model.leg(foothold_protocol::Leg::RF) };
+                let body = Isometry3::from_parts(
+                    Translation3::new(nominal[0] - 0.22, 0.0, 0.35),
+                    nalgebra::UnitQuaternion::identity(),
+                );
+                let query = FootstepQuery {
+                    terrain,
+                    leg,
+                    world_from_body: &body,
+                    nominal_xy_in_world: nominal,
+                    mu: 0.8,
+                };
+                if let Ok(foothold) = plan_foothold(&FootstepConfig::default(), &query, &mut candidates) {
+                    chosen += 1;
+                    let p = foothold.position_in_world;
+                    let [gx, gy] = terrain.world_from_grid.grid_from_world_xy([p.x, p.y]);
+                    let (row, col) = g.cell_at(gx, gy).expect("on the map");
+                    let i = g.index(row, col);
+                    assert!(terrain.safe[i] && !terrain.edge[i], "edge cell chosen at {p:?}");
+                    assert!(terrain.distance_to_edge_m[i] > 0.0);
+                }
+            }
+        }
+        // Most nominal points have a safe tread within the 10 cm search radius.
+        assert!(chosen > 200, "only {chosen} footholds found");
+    }
+
+    #[test]
+    fn low_friction_shrinks_the_search_region_and_the_baseline_ignores_it() {
+        let config = FootstepConfig::default();
+        assert!(config.search_radius_m(0.2) < config.search_radius_m(0.8));
+        assert_eq!(config.search_radius_m(0.8), config.search_radius_max_m);
+        let baseline = FootstepConfig {
+            friction_aware: false,
+            ..config
+        };
+        assert_eq!(baseline.search_radius_m(0.1), baseline.search_radius_max_m);
+    }
+}
