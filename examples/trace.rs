@@ -1,3 +1,7 @@
+//! Prints a trial as it runs: ground truth every 20 ms, keyframes, forces, estimator error.
+//! `cargo run --release --example trace -- flat 0.8 10` (scenario, friction, seconds; GT=1 for
+//! ground-truth state). A debugging aid: it unwraps instead of reporting errors.
+#![allow(clippy::unwrap_used)]
 //! Debug trace of one trial: `trace [scenario] [mu] [seconds]`.
 //!
 //! Prints ground truth every 20 ms, keyframes, and the controller's estimator error every 0.1 s.
@@ -159,7 +163,10 @@ fn main() {
                     gv[2]
                 );
                 for leg in 0..4 {
-                    let f = diff(s.feet_in_world_m[leg].as_slice(), &truth.foot_in_world_m[leg]);
+                    let f = diff(
+                        s.feet_in_world_m[leg].as_slice(),
+                        &truth.foot_in_world_m[leg],
+                    );
                     print!(" f{leg}=({:+.3},{:+.3},{:+.3})", f[0], f[1], f[2]);
                 }
                 let fz: Vec<f64> = truth
@@ -183,12 +190,25 @@ fn main() {
                 let true_body = BodyState::from_ground_truth(truth).unwrap();
                 print!(" kin=");
                 for leg in 0..4 {
-                    let rel = imu.world_from_body * model.legs()[leg].foot_in_body(&readings.q_rad[leg]);
+                    let rel =
+                        imu.world_from_body * model.legs()[leg].foot_in_body(&readings.q_rad[leg]);
                     let g = truth.foot_in_world_m[leg];
                     let b = true_body.world_from_body.translation.vector;
-                    let k = [rel.x - (g[0] - b.x), rel.y - (g[1] - b.y), rel.z - (g[2] - b.z)];
+                    let k = [
+                        rel.x - (g[0] - b.x),
+                        rel.y - (g[1] - b.y),
+                        rel.z - (g[2] - b.z),
+                    ];
                     let d = diff(&previous_feet[leg], &g);
-                    print!("({:+.4},{:+.4},{:+.4};{:+.3},{:+.3},{:+.3})", k[0], k[1], k[2], -d[0] / dt_print, -d[1] / dt_print, -d[2] / dt_print);
+                    print!(
+                        "({:+.4},{:+.4},{:+.4};{:+.3},{:+.3},{:+.3})",
+                        k[0],
+                        k[1],
+                        k[2],
+                        -d[0] / dt_print,
+                        -d[1] / dt_print,
+                        -d[2] / dt_print
+                    );
                 }
                 println!(" Fz={fz:?} Fest={fe:?}");
             }
@@ -199,7 +219,10 @@ fn main() {
             match o {
                 Outgoing::Keyframe(kf) => println!(
                     "  keyframe {} swing {:?} body {:?} feet {:?}",
-                    kf.index, kf.swing_leg, kf.world_from_body.translation_m, kf.footholds_in_world_m
+                    kf.index,
+                    kf.swing_leg,
+                    kf.world_from_body.translation_m,
+                    kf.footholds_in_world_m
                 ),
                 Outgoing::Health(h) => {
                     if !h.notes.is_empty() {
@@ -223,8 +246,12 @@ fn main() {
                             se.x - g[0],
                             se.y - g[1],
                             se.z - g[2],
-                            st.twist_in_world.linear_mps.map(|x| (x * 1000.0).round() / 1000.0),
-                            t.twist_in_world.linear_mps.map(|x| (x * 1000.0).round() / 1000.0)
+                            st.twist_in_world
+                                .linear_mps
+                                .map(|x| (x * 1000.0).round() / 1000.0),
+                            t.twist_in_world
+                                .linear_mps
+                                .map(|x| (x * 1000.0).round() / 1000.0)
                         );
                     }
                 }

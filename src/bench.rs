@@ -22,7 +22,9 @@ pub fn run(target: BenchTarget, json: bool) -> anyhow::Result<ExitCode> {
     );
     match target {
         BenchTarget::Perception => {
-            let report = benchmarks::perception::run(&benchmarks::perception::PerceptionBenchConfig::default())?;
+            let report = benchmarks::perception::run(
+                &benchmarks::perception::PerceptionBenchConfig::default(),
+            )?;
             print(&report, json)?;
         }
         BenchTarget::Mpc => print(&benchmarks::mpc::run(1000), json)?,

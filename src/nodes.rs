@@ -171,7 +171,9 @@ impl DemoArgs {
 fn deadline(seconds: Option<f64>) -> anyhow::Result<Option<Instant>> {
     match seconds {
         None => Ok(None),
-        Some(s) if s.is_finite() && s > 0.0 => Ok(Some(Instant::now() + Duration::from_secs_f64(s))),
+        Some(s) if s.is_finite() && s > 0.0 => {
+            Ok(Some(Instant::now() + Duration::from_secs_f64(s)))
+        }
         Some(s) => anyhow::bail!("--duration must be a positive number of seconds, got {s}"),
     }
 }
@@ -204,10 +206,7 @@ pub fn sim(args: &SimArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn build_robot(
-    urdf: Option<&PathBuf>,
-    config: RobotConfig,
-) -> anyhow::Result<RobotController> {
+fn build_robot(urdf: Option<&PathBuf>, config: RobotConfig) -> anyhow::Result<RobotController> {
     let model = match urdf {
         Some(path) => QuadrupedModel::from_urdf_path(path),
         None => QuadrupedModel::canine(),
@@ -228,7 +227,13 @@ pub fn robot(args: &RobotArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode
     let session = open_session(NodeRole::Robot, &network.zenoh())?;
     tracing::info!(prefix = keys.prefix(), "robot node up");
     let stop = AtomicBool::new(false);
-    let report = foothold_robot::node::run(&session, &keys, &mut controller, &stop, deadline(args.duration)?)?;
+    let report = foothold_robot::node::run(
+        &session,
+        &keys,
+        &mut controller,
+        &stop,
+        deadline(args.duration)?,
+    )?;
     eprintln!("robot node stopped: {report:?}");
     Ok(ExitCode::SUCCESS)
 }
@@ -257,7 +262,14 @@ pub fn viz(args: &VizArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> {
     let keys = Keys::new(&network.robot_name)?;
     let session = open_session(NodeRole::Viz, &network.zenoh())?;
     let stop = AtomicBool::new(false);
-    let stats = run_viz(&args.sink(), args.model()?, &session, &keys, &stop, deadline(args.duration)?)?;
+    let stats = run_viz(
+        &args.sink(),
+        args.model()?,
+        &session,
+        &keys,
+        &stop,
+        deadline(args.duration)?,
+    )?;
     eprintln!("viz stopped: {stats:?}");
     Ok(ExitCode::SUCCESS)
 }
@@ -276,9 +288,17 @@ pub fn demo(args: &DemoArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> 
     let robot_session = open_session(NodeRole::Robot, &options)?;
     let mut controller = trial.robot;
     let (robot_keys, robot_stop) = (keys.clone(), stop.clone());
-    let robot = std::thread::Builder::new().name("robot".into()).spawn(move || {
-        foothold_robot::node::run(&robot_session, &robot_keys, &mut controller, &robot_stop, None)
-    })?;
+    let robot = std::thread::Builder::new()
+        .name("robot".into())
+        .spawn(move || {
+            foothold_robot::node::run(
+                &robot_session,
+                &robot_keys,
+                &mut controller,
+                &robot_stop,
+                None,
+            )
+        })?;
 
     // Viewer bridge.
     let viz_session = open_session(NodeRole::Viz, &options)?;
@@ -295,9 +315,9 @@ pub fn demo(args: &DemoArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> 
         None => RobotModel::from_urdf_str(foothold_robot::kinematics::CANINE_URDF)?,
     };
     let (viz_keys, viz_stop) = (keys.clone(), stop.clone());
-    let viz = std::thread::Builder::new().name("viz".into()).spawn(move || {
-        run_viz(&sink, model, &viz_session, &viz_keys, &viz_stop, None)
-    })?;
+    let viz = std::thread::Builder::new()
+        .name("viz".into())
+        .spawn(move || run_viz(&sink, model, &viz_session, &viz_keys, &viz_stop, None))?;
 
     // Simulator node.
     let mut sim = trial.sim;
@@ -307,9 +327,9 @@ pub fn demo(args: &DemoArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> 
         ..NodeConfig::default()
     };
     let sim_stop = stop.clone();
-    let sim_thread = std::thread::Builder::new().name("sim".into()).spawn(move || {
-        foothold_sim::run_node(&mut sim, &sim_config, &sim_stop)
-    })?;
+    let sim_thread = std::thread::Builder::new()
+        .name("sim".into())
+        .spawn(move || foothold_sim::run_node(&mut sim, &sim_config, &sim_stop))?;
 
     // Send the scenario's goal, as any client would.
     let client = open_session(NodeRole::Client, &options)?;
@@ -317,7 +337,11 @@ pub fn demo(args: &DemoArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> 
     if goal_publisher.wait_for_subscriber(Duration::from_secs(10)) {
         wait_for_peers(&client, 3, Duration::from_secs(5));
         goal_publisher.put(&scenario_goal(&trial.scenario))?;
-        tracing::info!("goal sent: ({}, {})", trial.scenario.goal.x_m, trial.scenario.goal.y_m);
+        tracing::info!(
+            "goal sent: ({}, {})",
+            trial.scenario.goal.x_m,
+            trial.scenario.goal.y_m
+        );
     } else {
         tracing::warn!("the robot node did not come up: no goal sent");
     }
@@ -325,7 +349,10 @@ pub fn demo(args: &DemoArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> 
     let bar = indicatif::ProgressBar::new_spinner();
     if let Some(t) = until {
         while Instant::now() < t && !sim_thread.is_finished() {
-            bar.set_message(format!("recording, {:.0} s left", (t - Instant::now()).as_secs_f64()));
+            bar.set_message(format!(
+                "recording, {:.0} s left",
+                (t - Instant::now()).as_secs_f64()
+            ));
             bar.tick();
             std::thread::sleep(Duration::from_millis(200));
         }

@@ -150,7 +150,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let result = foothold_sim::run_trial(&mut sim, &mut robot);
     let mut solves = robot.solve_times_ms().to_vec();
     solves.sort_by(f64::total_cmp);
-    let pct = |p: f64| (!solves.is_empty()).then(|| solves[((solves.len() - 1) as f64 * p).round() as usize]);
+    let pct = |p: f64| {
+        (!solves.is_empty()).then(|| solves[((solves.len() - 1) as f64 * p).round() as usize])
+    };
     let report = RunReport {
         planner: match args.trial.planner {
             Planner::FrictionAware => "friction-aware",
@@ -175,9 +177,22 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         let t = &report.trial;
         println!(
             "{} mu={} seed={} planner={}: {:?} after {:.1} s, {:.3} m/s, max slip {:.3} m, {:.3} m to goal ({} keyframes, {:.1} s wall)",
-            t.scenario, t.mu, t.seed, report.planner, t.outcome, t.time_s, t.avg_speed_mps, t.max_slip_m,
-            t.distance_to_goal_m, report.keyframes, report.wall_s
+            t.scenario,
+            t.mu,
+            t.seed,
+            report.planner,
+            t.outcome,
+            t.time_s,
+            t.avg_speed_mps,
+            t.max_slip_m,
+            t.distance_to_goal_m,
+            report.keyframes,
+            report.wall_s
         );
     }
-    Ok(if report.trial.reached_goal { ExitCode::SUCCESS } else { ExitCode::from(4) })
+    Ok(if report.trial.reached_goal {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(4)
+    })
 }

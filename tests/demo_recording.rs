@@ -60,7 +60,11 @@ fn headless_demo_records_an_rrd_the_rerun_cli_accepts_with_every_kind_of_entity(
         let found = listing
             .lines()
             .any(|line| line.contains(entity) && line.contains(archetype));
-        assert!(found, "no {archetype} on {entity} in the recording:\n{}", &listing[..listing.len().min(4000)]);
+        assert!(
+            found,
+            "no {archetype} on {entity} in the recording:\n{}",
+            &listing[..listing.len().min(4000)]
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -64,12 +64,21 @@ fn keyframes_within(sub: &TypedSubscriber<Keyframe>, window: Duration) -> usize 
 #[test]
 fn a_python_goal_is_acknowledged_and_starts_walking_and_a_nan_goal_is_refused() {
     let port_base = common::free_port_base();
-    let _sim = node(port_base, &["sim", "--scenario", "flat", "--friction", "0.8"]);
+    let _sim = node(
+        port_base,
+        &["sim", "--scenario", "flat", "--friction", "0.8"],
+    );
     // Ground-truth state: this test is about goal handling, not estimation (the estimator has
     // trials of its own), and must not depend on how long the robot stays up.
     let _robot = node(
         port_base,
-        &["robot", "--friction", "0.8", "--state-source", "ground-truth"],
+        &[
+            "robot",
+            "--friction",
+            "0.8",
+            "--state-source",
+            "ground-truth",
+        ],
     );
     let options = ZenohOptions {
         port_base,
@@ -84,7 +93,10 @@ fn a_python_goal_is_acknowledged_and_starts_walking_and_a_nan_goal_is_refused() 
 
     // 3 m ahead: far enough that the robot is still walking when the NaN goal comes.
     let verdict = send_goal(port_base, "3.0", "0.0");
-    assert!(verdict.starts_with("ACCEPTED"), "goal not accepted: {verdict}");
+    assert!(
+        verdict.starts_with("ACCEPTED"),
+        "goal not accepted: {verdict}"
+    );
     // The plan changed: the crawl starts (a keyframe every 0.5 s of sim time).
     assert!(
         keyframes_within(&keyframes, Duration::from_secs(5)) >= 2,
@@ -123,7 +135,10 @@ fn a_viewer_that_dies_does_not_slow_or_stop_the_robot_loop() {
     let dir = std::env::temp_dir().join(format!("foothold-viz-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
     let rrd = dir.join("viz.rrd");
-    let _sim = node(port_base, &["sim", "--scenario", "flat", "--friction", "0.8"]);
+    let _sim = node(
+        port_base,
+        &["sim", "--scenario", "flat", "--friction", "0.8"],
+    );
     let _robot = node(port_base, &["robot", "--friction", "0.8"]);
     let rrd_arg = rrd.to_string_lossy().into_owned();
     let mut viz = node(port_base, &["viz", "--save", &rrd_arg]);
@@ -140,7 +155,10 @@ fn a_viewer_that_dies_does_not_slow_or_stop_the_robot_loop() {
     let _ = viz.0.kill();
     let _ = viz.0.wait();
     let without_viewer = sim_seconds_within(&truth, window);
-    assert!(with_viewer > 0.5, "the loop was not running: {with_viewer} sim s");
+    assert!(
+        with_viewer > 0.5,
+        "the loop was not running: {with_viewer} sim s"
+    );
     // Lockstep: sim time only advances when the robot answers each tick, so the rate of sim
     // time is the robot loop's rate. A dead subscriber must not take it below half.
     assert!(

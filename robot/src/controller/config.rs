@@ -113,10 +113,16 @@ impl RobotConfig {
         let checks = [
             ("mu", positive(self.mu)),
             ("mpc_rate_hz", positive(self.mpc_rate_hz)),
-            ("stride_m", self.stride_m.is_finite() && self.stride_m >= 0.0),
+            (
+                "stride_m",
+                self.stride_m.is_finite() && self.stride_m >= 0.0,
+            ),
             ("swing_clearance_m", positive(self.swing_clearance_m)),
             ("goal_tolerance_m", positive(self.goal_tolerance_m)),
-            ("touchdown_depth_m", self.touchdown_depth_m.is_finite() && self.touchdown_depth_m >= 0.0),
+            (
+                "touchdown_depth_m",
+                self.touchdown_depth_m.is_finite() && self.touchdown_depth_m >= 0.0,
+            ),
             ("health_period_s", positive(self.health_period_s)),
             ("state_period_s", positive(self.state_period_s)),
             ("gait.shift_s", positive(self.gait.shift_s)),

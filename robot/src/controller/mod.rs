@@ -20,8 +20,8 @@ pub use outbox::Outgoing;
 pub use reference::{BodyMotion, BodySample};
 
 use foothold_protocol::{
-    ControlInput, Controller, DecodeError, Fallback, Goal, GoalAck, Header, Health,
-    JointCommand, JointTarget, LoopRate, Stamp, frames,
+    ControlInput, Controller, DecodeError, Fallback, Goal, GoalAck, Header, Health, JointCommand,
+    JointTarget, LoopRate, Stamp, frames,
 };
 use nalgebra::Vector3;
 
@@ -116,8 +116,8 @@ impl RobotController {
         let perception = TerrainPerception::new(perception_config)?;
         let inertia = model.composite_inertia(&model.nominal_q());
         let mpc = Mpc::new(config.mpc, SrbBody::from_inertia(&inertia))?;
-        let estimator = StateEstimator::new(config.estimator, &model)
-            .map_err(RobotBuildError::Estimator)?;
+        let estimator =
+            StateEstimator::new(config.estimator, &model).map_err(RobotBuildError::Estimator)?;
         let joints =
             JointController::new(model.clone(), config.joint).map_err(RobotBuildError::Joint)?;
         let command_names = model
@@ -250,7 +250,13 @@ impl RobotController {
                 kd: gains.kd_nms_per_rad[i % 3],
                 torque_ff_nm: 0.0,
             })
-            .map(|t| if t.is_valid() { t } else { JointTarget::default() })
+            .map(|t| {
+                if t.is_valid() {
+                    t
+                } else {
+                    JointTarget::default()
+                }
+            })
             .collect();
         JointCommand {
             header: input.joints.header.clone(),
@@ -263,8 +269,7 @@ impl RobotController {
         let mut sorted = std::mem::take(&mut self.mpc_solve_ms);
         sorted.sort_by(f64::total_cmp);
         let pct = |p: f64| {
-            (!sorted.is_empty())
-                .then(|| sorted[((sorted.len() - 1) as f64 * p).round() as usize])
+            (!sorted.is_empty()).then(|| sorted[((sorted.len() - 1) as f64 * p).round() as usize])
         };
         let header = self.header(frames::BODY);
         let health = Health {

@@ -172,7 +172,11 @@ impl RobotController {
         })
     }
 
-    fn perceive(&mut self, cloud: &foothold_protocol::PointCloud, world_from_body: &Isometry3<f64>) {
+    fn perceive(
+        &mut self,
+        cloud: &foothold_protocol::PointCloud,
+        world_from_body: &Isometry3<f64>,
+    ) {
         let body_from_sensor = match isometry(&cloud.body_from_sensor) {
             Ok(m) => m,
             Err(err) => {
@@ -211,7 +215,12 @@ impl RobotController {
         Some((dx.hypot(dy), dy.atan2(dx)))
     }
 
-    fn step_plan(&mut self, dt_s: f64, world_from_body: &Isometry3<f64>, feet_now: &[Vector3<f64>; 4]) {
+    fn step_plan(
+        &mut self,
+        dt_s: f64,
+        world_from_body: &Isometry3<f64>,
+        feet_now: &[Vector3<f64>; 4],
+    ) {
         if let Some(body) = self.plan.body.as_mut() {
             body.advance(dt_s);
         }
@@ -276,7 +285,11 @@ impl RobotController {
         let feet = &self.plan.feet_in_world;
         let centre = (feet[0] + feet[1] + feet[2] + feet[3]) / 4.0;
         let target = Isometry3::from_parts(
-            Translation3::new(centre.x, centre.y, centre.z + self.config.body_pose.nominal_height_m),
+            Translation3::new(
+                centre.x,
+                centre.y,
+                centre.z + self.config.body_pose.nominal_height_m,
+            ),
             UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_of(world_from_body)),
         );
         let current = self.plan.body.map(|b| b.sample(0.0).world_from_body);
@@ -501,7 +514,9 @@ impl RobotController {
                 let stance = schedule.first().copied().unwrap_or([true; 4]);
                 self.forces_in_world_n = self.mpc.fallback().forces(&foot_from_com, &stance);
                 self.fallback = Fallback::StaticForces;
-                self.note(format!("MPC request refused ({err}); static balance forces"));
+                self.note(format!(
+                    "MPC request refused ({err}); static balance forces"
+                ));
             }
         }
     }
@@ -512,15 +527,15 @@ impl RobotController {
         body: &BodyEstimate,
         joints: &super::inputs::LegJoints,
     ) -> JointCommand {
-        let reference = self
-            .plan
-            .body
-            .map(|b| b.sample(0.0))
-            .unwrap_or(super::reference::BodySample {
-                world_from_body: body.world_from_body,
-                linear_velocity_in_world: Vector3::zeros(),
-                angular_velocity_in_world: Vector3::zeros(),
-            });
+        let reference =
+            self.plan
+                .body
+                .map(|b| b.sample(0.0))
+                .unwrap_or(super::reference::BodySample {
+                    world_from_body: body.world_from_body,
+                    linear_velocity_in_world: Vector3::zeros(),
+                    angular_velocity_in_world: Vector3::zeros(),
+                });
         let desired_from_world = reference.world_from_body.inverse();
         let body_from_world = body.world_from_body.inverse();
         let legs: [LegCommand; 4] = std::array::from_fn(|l| {

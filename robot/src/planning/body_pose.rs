@@ -210,7 +210,11 @@ pub fn plan_body_pose(config: &BodyPoseConfig, query: &BodyPoseQuery) -> BodyPos
         target = current + (target - current) * scale;
     }
     let com = clamp_into(&triangle, target, config.support_margin_m);
-    let mean_z = stance.iter().map(|&i| query.feet_in_world[i].z).sum::<f64>() / 3.0;
+    let mean_z = stance
+        .iter()
+        .map(|&i| query.feet_in_world[i].z)
+        .sum::<f64>()
+        / 3.0;
     let world_from_body = Isometry3::from_parts(
         Translation3::new(com.x, com.y, mean_z + config.nominal_height_m),
         UnitQuaternion::from_euler_angles(0.0, pitch, yaw),
@@ -253,7 +257,10 @@ mod tests {
         let config = BodyPoseConfig::default();
         for swing in 0..4 {
             let pose = plan_body_pose(&config, &query(StairState::OnGround, swing, 0.8));
-            assert!(pose.support_margin_m >= config.support_margin_m - 1e-9, "swing {swing}");
+            assert!(
+                pose.support_margin_m >= config.support_margin_m - 1e-9,
+                "swing {swing}"
+            );
             let (roll, pitch, yaw) = pose.world_from_body.rotation.euler_angles();
             assert!(roll.abs() < 1e-12 && pitch.abs() < 1e-12 && yaw.abs() < 1e-12);
         }
@@ -261,7 +268,10 @@ mod tests {
 
     #[test]
     fn on_stairs_the_body_pitches_nose_up_by_the_stair_angle() {
-        let pose = plan_body_pose(&BodyPoseConfig::default(), &query(StairState::OnStairs, 0, 0.8));
+        let pose = plan_body_pose(
+            &BodyPoseConfig::default(),
+            &query(StairState::OnStairs, 0, 0.8),
+        );
         let (_, pitch, _) = pose.world_from_body.rotation.euler_angles();
         assert!((pitch + 0.6435).abs() < 1e-9);
     }
@@ -303,7 +313,10 @@ mod tests {
         let config = BodyPoseConfig::default();
         let mut q = query(StairState::OnGround, 0, 0.8);
         q.heading_to_goal_rad = 1.0;
-        let (_, _, yaw) = plan_body_pose(&config, &q).world_from_body.rotation.euler_angles();
+        let (_, _, yaw) = plan_body_pose(&config, &q)
+            .world_from_body
+            .rotation
+            .euler_angles();
         assert!((yaw - config.max_yaw_step_rad).abs() < 1e-12);
     }
 }

@@ -142,7 +142,11 @@ pub fn plan_foothold(
     let range = |centre: f64, half: f64, n: usize| {
         let lo = ((centre - radius + half) / res).floor().max(0.0);
         let hi = ((centre + radius + half) / res).floor().min(n as f64 - 1.0);
-        if lo <= hi { lo as usize..hi as usize + 1 } else { 0..0 }
+        if lo <= hi {
+            lo as usize..hi as usize + 1
+        } else {
+            0..0
+        }
     };
     let body_from_world = query.world_from_body.inverse();
     let hip = query.leg.hip_in_body();
@@ -250,7 +254,13 @@ mod tests {
             ..synthetic::CloudConfig::default()
         };
         let mut points = Vec::new();
-        synthetic::generate_cloud(&terrain, &config, &world_from_body, &body_from_sensor, &mut points);
+        synthetic::generate_cloud(
+            &terrain,
+            &config,
+            &world_from_body,
+            &body_from_sensor,
+            &mut points,
+        );
         let mut perception = TerrainPerception::new(PerceptionConfig::default()).expect("config");
         perception
             .update(&points, &body_from_sensor, &world_from_body)
@@ -270,7 +280,11 @@ mod tests {
         for ix in 0..20 {
             for iy in -10..=10 {
                 let nominal = [0.05 + ix as f64 * 0.02, iy as f64 * 0.02];
-                let leg = if iy >= 0 { model.leg(foothold_protocol::Leg::LF) } else { model.leg(foothold_protocol::Leg::RF) };
+                let leg = if iy >= 0 {
+                    model.leg(foothold_protocol::Leg::LF)
+                } else {
+                    model.leg(foothold_protocol::Leg::RF)
+                };
                 let body = Isometry3::from_parts(
                     Translation3::new(nominal[0] - 0.22, 0.0, 0.35),
                     nalgebra::UnitQuaternion::identity(),
@@ -282,13 +296,18 @@ mod tests {
                     nominal_xy_in_world: nominal,
                     mu: 0.8,
                 };
-                if let Ok(foothold) = plan_foothold(&FootstepConfig::default(), &query, &mut candidates) {
+                if let Ok(foothold) =
+                    plan_foothold(&FootstepConfig::default(), &query, &mut candidates)
+                {
                     chosen += 1;
                     let p = foothold.position_in_world;
                     let [gx, gy] = terrain.world_from_grid.grid_from_world_xy([p.x, p.y]);
                     let (row, col) = g.cell_at(gx, gy).expect("on the map");
                     let i = g.index(row, col);
-                    assert!(terrain.safe[i] && !terrain.edge[i], "edge cell chosen at {p:?}");
+                    assert!(
+                        terrain.safe[i] && !terrain.edge[i],
+                        "edge cell chosen at {p:?}"
+                    );
                     assert!(terrain.distance_to_edge_m[i] > 0.0);
                 }
             }
