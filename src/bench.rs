@@ -16,7 +16,7 @@ fn print<T: Serialize + std::fmt::Debug>(report: &T, json: bool) -> anyhow::Resu
     Ok(())
 }
 
-pub fn run(target: BenchTarget, json: bool) -> anyhow::Result<ExitCode> {
+pub fn run(target: BenchTarget, json: bool, network: &crate::NetworkArgs) -> anyhow::Result<ExitCode> {
     eprintln!(
         "benchmark {target:?}: one thread, release build; figures depend on this machine and its load"
     );
@@ -28,6 +28,7 @@ pub fn run(target: BenchTarget, json: bool) -> anyhow::Result<ExitCode> {
             print(&report, json)?;
         }
         BenchTarget::Mpc => print(&benchmarks::mpc::run(1000), json)?,
+        BenchTarget::Latency => print(&crate::latency::run(200, network.port_base)?, json)?,
         BenchTarget::Sim => {
             let report = foothold_sim::bench::run(&foothold_sim::SimBenchConfig::default())?;
             print(&report, json)?;

@@ -4,6 +4,7 @@
 
 mod bench;
 mod goal;
+mod latency;
 mod nodes;
 mod run;
 
@@ -84,6 +85,8 @@ enum BenchTarget {
     Mpc,
     /// The simulator: full robot on Stairs II with depth sensing.
     Sim,
+    /// Cloud-to-height-map latency through Zenoh over loopback, 200 frames.
+    Latency,
 }
 
 fn main() -> ExitCode {
@@ -105,7 +108,7 @@ fn main() -> ExitCode {
         Command::Robot(args) => nodes::robot(&args, &cli.network),
         Command::Viz(args) => nodes::viz(&args, &cli.network),
         Command::Goal(args) => goal::run(&args, &cli.network),
-        Command::Bench(args) => bench::run(args.target, args.json),
+        Command::Bench(args) => bench::run(args.target, args.json, &cli.network),
         Command::Run(args) => run::run(&args),
     };
     match result {
