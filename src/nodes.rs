@@ -13,11 +13,11 @@ use foothold_protocol::transport::{NodeRole, TypedPublisher, open_session, wait_
 use foothold_protocol::{Goal, Keys};
 use foothold_robot::controller::{RobotConfig, RobotController};
 use foothold_robot::kinematics::QuadrupedModel;
-use foothold_sim::{NodeConfig, Pacing, Scenario, SimConfig, Simulation};
+use foothold_sim::{NodeConfig, Pacing};
 use foothold_viz::{Logger, RobotModel, Sink, WebOptions};
 
 use crate::NetworkArgs;
-use crate::run::{Planner, StateSourceArg, TrialArgs, scenario_goal};
+use crate::run::{Planner, StateSourceArg, TrialArgs, scenario_goal, simulation};
 
 #[derive(Args, Debug, Clone)]
 pub struct SimArgs {
@@ -179,16 +179,7 @@ fn deadline(seconds: Option<f64>) -> anyhow::Result<Option<Instant>> {
 }
 
 pub fn sim(args: &SimArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> {
-    let mut scenario = Scenario::builtin_or_load(&args.scenario)?;
-    if let Some(mu) = args.friction {
-        scenario = scenario.with_friction(mu)?;
-    }
-    if let Some(seed) = args.seed {
-        scenario.seed = seed;
-    }
-    let mut config = SimConfig::default();
-    config.robot.urdf_path = args.robot.clone();
-    let mut sim = Simulation::new(&scenario, &config)?;
+    let (_, mut sim) = simulation(&args.scenario, args.friction, args.seed, args.robot.as_ref())?;
     let node = NodeConfig {
         robot_name: network.robot_name.clone(),
         zenoh: network.zenoh(),

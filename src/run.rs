@@ -65,18 +65,31 @@ pub struct Trial {
     pub robot: RobotController,
 }
 
+/// The scenario `name_or_path` with friction and seed overridden where given, and the
+/// simulation of it with the robot from `urdf` (the bundled canine by default).
+pub fn simulation(
+    name_or_path: &str,
+    friction: Option<f64>,
+    seed: Option<u64>,
+    urdf: Option<&PathBuf>,
+) -> anyhow::Result<(Scenario, Simulation)> {
+    let mut scenario = Scenario::builtin_or_load(name_or_path)?;
+    if let Some(mu) = friction {
+        scenario = scenario.with_friction(mu)?;
+    }
+    if let Some(seed) = seed {
+        scenario.seed = seed;
+    }
+    let mut config = SimConfig::default();
+    config.robot.urdf_path = urdf.cloned();
+    let sim = Simulation::new(&scenario, &config)?;
+    Ok((scenario, sim))
+}
+
 impl TrialArgs {
     pub fn build(&self) -> anyhow::Result<Trial> {
-        let mut scenario = Scenario::builtin_or_load(&self.scenario)?;
-        if let Some(mu) = self.friction {
-            scenario = scenario.with_friction(mu)?;
-        }
-        if let Some(seed) = self.seed {
-            scenario.seed = seed;
-        }
-        let mut sim_config = SimConfig::default();
-        sim_config.robot.urdf_path = self.robot.clone();
-        let sim = Simulation::new(&scenario, &sim_config)?;
+        let (scenario, sim) =
+            simulation(&self.scenario, self.friction, self.seed, self.robot.as_ref())?;
         let model = match &self.robot {
             Some(path) => QuadrupedModel::from_urdf_path(path),
             None => QuadrupedModel::canine(),

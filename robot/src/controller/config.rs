@@ -55,6 +55,8 @@ pub struct RobotConfig {
     pub mu: f64,
     /// MPC rate, Hz (at most the control rate). Default 50.
     pub mpc_rate_hz: f64,
+    /// Peak body speed of a shift, m/s: longer shifts are stretched in time. Default 0.25.
+    pub max_body_speed_mps: f64,
     /// Forward advance of each foot per gait cycle, m. Default 0.20.
     pub stride_m: f64,
     /// Swing apex above the highest of lift-off, touchdown and the terrain between, m.
@@ -86,7 +88,8 @@ impl Default for RobotConfig {
             state_source: StateSourceKind::default(),
             mu: 0.4,
             mpc_rate_hz: 50.0,
-            stride_m: 0.20,
+            max_body_speed_mps: 0.4,
+            stride_m: 0.28,
             swing_clearance_m: 0.06,
             touchdown_depth_m: 0.01,
             goal_tolerance_m: 0.05,
@@ -113,6 +116,7 @@ impl RobotConfig {
         let checks = [
             ("mu", positive(self.mu)),
             ("mpc_rate_hz", positive(self.mpc_rate_hz)),
+            ("max_body_speed_mps", positive(self.max_body_speed_mps)),
             (
                 "stride_m",
                 self.stride_m.is_finite() && self.stride_m >= 0.0,

@@ -356,10 +356,17 @@ impl RobotController {
             .body
             .map(|b| b.sample(0.0).world_from_body)
             .unwrap_or(*world_from_body);
+        // A minimum-jerk shift of length d over T peaks at 1.875 d / T: stretch the shift so
+        // the body never lurches faster than `max_body_speed_mps` (a lurch unloads the feet it
+        // pitches away from, and they slide).
+        let distance_m = (body.world_from_body.translation.vector - from.translation.vector).norm();
+        let shift_s = (1.875 * distance_m / self.config.max_body_speed_mps)
+            .max(self.config.gait.shift_s);
+        self.gait.stretch_shift(shift_s);
         self.plan.body = Some(BodyMotion {
             from,
             to: body.world_from_body,
-            duration_s: self.config.gait.shift_s,
+            duration_s: shift_s,
             elapsed_s: 0.0,
         });
         // Footholds are terrain points; the foot point is the centre of the foot sphere.

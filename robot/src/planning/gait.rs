@@ -67,12 +67,15 @@ pub struct CrawlGait {
     order_index: usize,
     in_swing: bool,
     elapsed_s: f64,
+    /// Duration of the current shift (the timing's, or longer when the body must move far).
+    shift_s: f64,
 }
 
 impl CrawlGait {
     /// A gait that starts with the shift before LF's swing.
     pub fn new(timing: CrawlTiming) -> Self {
         CrawlGait {
+            shift_s: timing.shift_s,
             timing,
             order_index: 0,
             in_swing: false,
@@ -83,6 +86,14 @@ impl CrawlGait {
     /// The timing.
     pub fn timing(&self) -> &CrawlTiming {
         &self.timing
+    }
+
+    /// Lengthens the current body shift to `duration_s` (never below the timing's shift), e.g.
+    /// so that the body's peak speed stays bounded when it must move far. No effect in a swing.
+    pub fn stretch_shift(&mut self, duration_s: f64) {
+        if !self.in_swing && duration_s.is_finite() {
+            self.shift_s = duration_s.max(self.timing.shift_s);
+        }
     }
 
     /// The leg whose shift or swing is current.
@@ -101,7 +112,7 @@ impl CrawlGait {
         } else {
             GaitPhase::Shift {
                 next_swing: leg,
-                progress: (self.elapsed_s / self.timing.shift_s).clamp(0.0, 1.0),
+                progress: (self.elapsed_s / self.shift_s).clamp(0.0, 1.0),
             }
         }
     }
@@ -111,7 +122,7 @@ impl CrawlGait {
         let total = if self.in_swing {
             self.timing.swing_s
         } else {
-            self.timing.shift_s
+            self.shift_s
         };
         (total - self.elapsed_s).max(0.0)
     }
@@ -135,7 +146,7 @@ impl CrawlGait {
         self.elapsed_s = self.elapsed_s.max(if self.in_swing {
             self.timing.swing_s
         } else {
-            self.timing.shift_s
+            self.shift_s
         });
         self.settle()
     }
@@ -151,7 +162,7 @@ impl CrawlGait {
             let total = if self.in_swing {
                 self.timing.swing_s
             } else {
-                self.timing.shift_s
+                self.shift_s
             };
             if self.elapsed_s < total || total <= 0.0 && moved {
                 return moved;
@@ -160,6 +171,7 @@ impl CrawlGait {
             moved = true;
             if self.in_swing {
                 self.in_swing = false;
+                self.shift_s = self.timing.shift_s;
                 self.order_index = (self.order_index + 1) % Leg::CRAWL_SWING_ORDER.len();
             } else {
                 self.in_swing = true;
