@@ -137,6 +137,8 @@ struct RunReport {
     mpc_solve_ms: Percentiles,
     keyframes: u64,
     mpc_fallbacks: u64,
+    /// Distance between the robot's body estimate and the true body position at the end, m.
+    final_state_error_m: Option<f64>,
     wall_s: f64,
 }
 
@@ -161,6 +163,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     }
     let start = std::time::Instant::now();
     let result = foothold_sim::run_trial(&mut sim, &mut robot);
+    let truth = sim.ground_truth().world_from_body.translation_m;
+    let final_state_error_m = robot.body_state().map(|body| {
+        let p = body.world_from_body.translation.vector;
+        ((p.x - truth[0]).powi(2) + (p.y - truth[1]).powi(2) + (p.z - truth[2]).powi(2)).sqrt()
+    });
     let mut solves = robot.solve_times_ms().to_vec();
     solves.sort_by(f64::total_cmp);
     let pct = |p: f64| {
@@ -181,6 +188,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         },
         keyframes: robot.counters.keyframes,
         mpc_fallbacks: robot.counters.mpc_fallbacks,
+        final_state_error_m,
         wall_s: start.elapsed().as_secs_f64(),
         trial: result,
     };

@@ -71,6 +71,8 @@ pub struct RobotCounters {
     pub bad_inputs: u64,
     /// Goals refused.
     pub goals_rejected: u64,
+    /// Outgoing messages dropped because nobody drained the outbox (in-process trials).
+    pub outbox_dropped: u64,
 }
 
 /// The robot stack.
@@ -101,7 +103,11 @@ pub struct RobotController {
     /// Counters since start.
     pub counters: RobotCounters,
     outbox: Vec<Outgoing>,
+    last_body: Option<BodyEstimate>,
 }
+
+/// Messages kept for a caller that does not drain the outbox; older ones are dropped.
+const OUTBOX_CAPACITY: usize = 256;
 
 impl RobotController {
     /// Builds the stack for `model` (the URDF the simulator uses).
@@ -151,6 +157,7 @@ impl RobotController {
             notes: Vec::new(),
             counters: RobotCounters::default(),
             outbox: Vec::with_capacity(16),
+            last_body: None,
         })
     }
 
@@ -172,6 +179,20 @@ impl RobotController {
     /// The goal being walked to, if any.
     pub fn goal(&self) -> Option<&Goal> {
         self.goal.as_ref()
+    }
+
+    /// The body state used in the last tick (estimate, or ground truth in ablations).
+    pub fn body_state(&self) -> Option<&BodyEstimate> {
+        self.last_body.as_ref()
+    }
+
+    /// Queues a message; beyond [`OUTBOX_CAPACITY`] undrained ones the oldest is dropped.
+    fn publish(&mut self, message: Outgoing) {
+        if self.outbox.len() >= OUTBOX_CAPACITY {
+            self.outbox.remove(0);
+            self.counters.outbox_dropped += 1;
+        }
+        self.outbox.push(message);
     }
 
     /// Messages produced since the last drain, oldest first.
@@ -218,7 +239,7 @@ impl RobotController {
         if !matches!(ack.result, Some(Ok(_))) {
             self.counters.goals_rejected += 1;
         }
-        self.outbox.push(Outgoing::GoalAck(ack.clone()));
+        self.publish(Outgoing::GoalAck(ack.clone()));
         ack
     }
 
@@ -289,7 +310,7 @@ impl RobotController {
         };
         sorted.clear();
         self.mpc_solve_ms = sorted;
-        self.outbox.push(Outgoing::Health(health));
+        self.publish(Outgoing::Health(health));
     }
 
     /// Records a note for the next Health report (deduplicated).

@@ -69,6 +69,7 @@ impl RobotController {
         self.counters.ticks += 1;
         let joints = leg_joints(&self.model, input.joints)?;
         let body = self.body_estimate(input, &joints, dt_s)?;
+        self.last_body = Some(body);
         let world_from_body = body.world_from_body;
         self.plan.last_body_xy = [
             world_from_body.translation.vector.x,
@@ -191,14 +192,16 @@ impl RobotController {
             .update(&cloud.points_m, &body_from_sensor, world_from_body)
         {
             Ok(output) => {
+                let messages = [
+                    Outgoing::HeightMap(messages::height_map(output, &header)),
+                    Outgoing::Planes(messages::planar_regions(output, &header)),
+                    Outgoing::Stairs(messages::stair_state(output, &header)),
+                ];
                 self.counters.clouds += 1;
                 self.has_terrain = true;
-                self.outbox
-                    .push(Outgoing::HeightMap(messages::height_map(output, &header)));
-                self.outbox
-                    .push(Outgoing::Planes(messages::planar_regions(output, &header)));
-                self.outbox
-                    .push(Outgoing::Stairs(messages::stair_state(output, &header)));
+                for message in messages {
+                    self.publish(message);
+                }
             }
             Err(err) => {
                 self.counters.perception_errors += 1;
@@ -379,7 +382,7 @@ impl RobotController {
         let f = foothold.position_in_world;
         footholds[leg.index()] = [f.x, f.y, f.z];
         let header = self.header(frames::WORLD);
-        self.outbox.push(Outgoing::Keyframe(Keyframe {
+        self.publish(Outgoing::Keyframe(Keyframe {
             header,
             index: self.plan.keyframe_index,
             footholds_in_world_m: footholds,
@@ -506,7 +509,7 @@ impl RobotController {
                     self.fallback = Fallback::None;
                 }
                 let header = self.header(frames::WORLD);
-                self.outbox.push(Outgoing::Forces(GroundReactionForces {
+                self.publish(Outgoing::Forces(GroundReactionForces {
                     header,
                     force_in_world_n: out.forces_in_world_n.map(|f| [f.x, f.y, f.z]),
                     foot_in_world_m: feet.map(|f| [f.x, f.y, f.z]),
@@ -597,7 +600,7 @@ impl RobotController {
         let v = body.linear_velocity_in_world;
         let w = body.angular_velocity_in_world;
         let stance = self.gait.phase().stance();
-        self.outbox.push(Outgoing::State(RobotState {
+        self.publish(Outgoing::State(RobotState {
             header,
             world_from_body: pose(&body.world_from_body),
             twist_in_world: Twist {

@@ -13,13 +13,24 @@ pub struct EstimatorConfig {
     pub gravity_mps2: f64,
     /// Body position random walk beyond `v dt`, m/sqrt(s). Default 0.002.
     pub body_position_noise_m_per_sqrt_s: f64,
-    /// Acceleration noise driving the body velocity (accelerometer noise, unmodelled bias and
-    /// orientation error times gravity), m/s^2/sqrt(Hz). Default 0.003: the simulator's IMU
-    /// (0.02 m/s^2 white accelerometer noise and 0.001 rad orientation noise, times gravity, at
-    /// 500 Hz) has about 0.001; three times that leaves room for a small bias. A larger value
-    /// hands the velocity to leg odometry, which reads the feet's stance slip (a few cm/s in
-    /// the simulator) as body motion.
+    /// Acceleration noise driving the body velocity (accelerometer white noise and orientation
+    /// error times gravity; a constant or slowly drifting accelerometer bias is a state of its
+    /// own, see [`accel_bias_random_walk_mps2_per_sqrt_s`](Self::accel_bias_random_walk_mps2_per_sqrt_s)),
+    /// m/s^2/sqrt(Hz). Default 0.003: the simulator's IMU (0.02 m/s^2 white accelerometer
+    /// noise and 0.001 rad orientation noise, times gravity, at 500 Hz) has about 0.001; three
+    /// times that leaves room for model error. A larger value hands the velocity to leg
+    /// odometry, which reads the feet's stance slip (a few cm/s in the simulator) as body
+    /// motion.
     pub acceleration_noise_mps2_per_sqrt_hz: f64,
+    /// Random walk of the accelerometer bias (body frame), m/s^2/sqrt(s). Default 0.001: a
+    /// MEMS accelerometer's bias drifts with temperature by a few 0.01 m/s^2 over tens of
+    /// minutes, and 0.001 allows about 0.03 m/s^2 in 15 min. With the acceleration noise
+    /// `sigma_a` it sets how the bias is learnt once settled: steady-state standard deviation
+    /// about `sqrt(sigma_a * sigma_b)` (0.0017 m/s^2 with the defaults) over a memory of about
+    /// `sqrt(sigma_a / sigma_b)` (3 s), long against the few tenths of a second that a creeping
+    /// stance foot misleads leg odometry, so stance slip barely leaks into the bias. 0 models
+    /// a constant bias.
+    pub accel_bias_random_walk_mps2_per_sqrt_s: f64,
     /// Random walk of a foot in contact (how much it may slip), m/sqrt(s). Default 0.01: the
     /// simulated feet creep 1-3 cm/s under load, so a foot may move about a centimetre over a
     /// second of stance; a smaller value makes the anchors drag the body estimate along.
@@ -50,6 +61,10 @@ pub struct EstimatorConfig {
     pub initial_velocity_std_mps: f64,
     /// Initial standard deviation of each foot position relative to the body, m. Default 0.01.
     pub initial_foot_std_m: f64,
+    /// Initial standard deviation of each axis of the accelerometer bias (body frame; the
+    /// estimate starts at zero), m/s^2. Default 0.1: about 10 mg, the turn-on bias of a
+    /// consumer-grade MEMS accelerometer.
+    pub initial_accel_bias_std_mps2: f64,
     /// Longest step accepted, s; a longer gap is rejected, not integrated. Default 0.1.
     pub max_dt_s: f64,
 }
@@ -60,6 +75,7 @@ impl Default for EstimatorConfig {
             gravity_mps2: 9.81,
             body_position_noise_m_per_sqrt_s: 0.002,
             acceleration_noise_mps2_per_sqrt_hz: 0.003,
+            accel_bias_random_walk_mps2_per_sqrt_s: 0.001,
             stance_foot_noise_m_per_sqrt_s: 0.01,
             swing_foot_noise_m_per_sqrt_s: 10.0,
             foot_position_noise_m: 0.004,
@@ -70,6 +86,7 @@ impl Default for EstimatorConfig {
             initial_position_std_m: 0.01,
             initial_velocity_std_mps: 0.05,
             initial_foot_std_m: 0.01,
+            initial_accel_bias_std_mps2: 0.1,
             max_dt_s: 0.1,
         }
     }
@@ -138,6 +155,10 @@ impl EstimatorConfig {
             ("initial_position_std_m", self.initial_position_std_m),
             ("initial_velocity_std_mps", self.initial_velocity_std_mps),
             ("initial_foot_std_m", self.initial_foot_std_m),
+            (
+                "initial_accel_bias_std_mps2",
+                self.initial_accel_bias_std_mps2,
+            ),
             ("max_dt_s", self.max_dt_s),
         ];
         for (field, value) in positive {
@@ -156,6 +177,10 @@ impl EstimatorConfig {
             (
                 "stance_foot_noise_m_per_sqrt_s",
                 self.stance_foot_noise_m_per_sqrt_s,
+            ),
+            (
+                "accel_bias_random_walk_mps2_per_sqrt_s",
+                self.accel_bias_random_walk_mps2_per_sqrt_s,
             ),
             ("touchdown_settle_s", self.touchdown_settle_s),
         ];

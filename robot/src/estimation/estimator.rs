@@ -1,6 +1,7 @@
 //! The state estimator: a linear Kalman filter over body position, body velocity and the four
-//! foot positions (world frame), fusing the IMU with leg kinematics (Bledt et al. 2018,
-//! "MIT Cheetah 3", section on state estimation). Orientation comes from the IMU's AHRS.
+//! foot positions (world frame) and the accelerometer bias (body frame), fusing the IMU with
+//! leg kinematics (Bledt et al. 2018, "MIT Cheetah 3", section on state estimation).
+//! Orientation comes from the IMU's AHRS.
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
@@ -8,8 +9,8 @@ use super::config::{EstimatorConfig, EstimatorError};
 use super::contact::{ContactConfig, ContactEstimator};
 use super::input::EstimatorInput;
 use super::kalman::{
-    BODY_POSITION, BODY_VELOCITY, Gaussian, MeasurementMatrix, MeasurementVector, StateMatrix,
-    StateVector, foot_position, height_row, odometry_row, relative_position_row,
+    ACCEL_BIAS, BODY_POSITION, BODY_VELOCITY, Gaussian, MeasurementMatrix, MeasurementVector,
+    StateMatrix, StateVector, foot_position, height_row, odometry_row, relative_position_row,
 };
 use super::state::BodyState;
 use crate::kinematics::{LegKinematics, QuadrupedModel};
@@ -31,9 +32,12 @@ enum LegPhase {
 /// initial pose, then [`update`] it at every IMU/encoder step; everything is fixed-size and
 /// allocation-free after `new`.
 ///
-/// Process model (world frame, `R` = IMU orientation, `g = [0, 0, -gravity]`):
-/// `p += v dt + (R f + g) dt^2 / 2`, `v += (R f + g) dt`, feet constant, with a small foot
-/// random walk in stance and a huge one in swing (and while a touchdown settles).
+/// Process model (world frame, `R` = IMU orientation, `g = [0, 0, -gravity]`, `f` the
+/// accelerometer reading and `b` its bias, both in the body frame):
+/// `p += v dt + (R (f - b) + g) dt^2 / 2`, `v += (R (f - b) + g) dt`, feet constant, with a
+/// small foot random walk in stance and a huge one in swing (and while a touchdown settles), and
+/// `b` a slow random walk. The bias is observable through leg odometry and the anchored feet:
+/// a bias the filter has not removed makes the IMU-propagated velocity drift away from them.
 /// Measurements per leg: `p_foot - p_body = R foot_in_body(q)` always; for settled stance feet
 /// `v_body = -R (J qd + w x foot_in_body(q))` (the foot does not move) and `p_foot_z` = the
 /// terrain height given, or the height held since touchdown. Measurements that do not apply
@@ -120,6 +124,10 @@ impl StateEstimator {
         }
         p.fixed_view_mut::<3, 3>(BODY_VELOCITY, BODY_VELOCITY)
             .fill_diagonal(c.initial_velocity_std_mps.powi(2));
+        // The bias starts at zero, uncorrelated with the pose (a reset is a fresh filter: what
+        // an earlier run learned about the bias is dropped with the rest).
+        p.fixed_view_mut::<3, 3>(ACCEL_BIAS, ACCEL_BIAS)
+            .fill_diagonal(c.initial_accel_bias_std_mps2.powi(2));
         let mut feet_in_world_m = [Vector3::zeros(); 4];
         for (leg, kinematics) in self.legs.iter().enumerate() {
             let foot =
@@ -164,7 +172,8 @@ impl StateEstimator {
         &self.state
     }
 
-    /// The filter's covariance, in the order `[p_body, v_body, p_foot x 4]` (m, m/s).
+    /// The filter's covariance, in the order `[p_body, v_body, p_foot x 4, b_accel]` (m, m/s,
+    /// m/s^2; the bias in the body frame).
     pub fn covariance(&self) -> &StateMatrix {
         &self.filter.p
     }
@@ -174,6 +183,21 @@ impl StateEstimator {
         self.filter
             .p
             .fixed_view::<3, 3>(BODY_POSITION, BODY_POSITION)
+            .diagonal()
+            .map(|v| v.max(0.0).sqrt())
+    }
+
+    /// The estimated accelerometer bias, body (IMU) frame, m/s^2: the filter subtracts it from
+    /// the specific force before integrating.
+    pub fn accel_bias_mps2(&self) -> Vector3<f64> {
+        self.filter.x.fixed_rows::<3>(ACCEL_BIAS).into_owned()
+    }
+
+    /// Standard deviation of the accelerometer bias estimate per body axis, m/s^2.
+    pub fn accel_bias_std_mps2(&self) -> Vector3<f64> {
+        self.filter
+            .p
+            .fixed_view::<3, 3>(ACCEL_BIAS, ACCEL_BIAS)
             .diagonal()
             .map(|v| v.max(0.0).sqrt())
     }
@@ -232,12 +256,17 @@ impl StateEstimator {
                 if since_s > c.touchdown_settle_s);
         }
 
-        // Prediction.
+        // Prediction. The known part `R f + g` enters as the input term; the bias enters through
+        // `A`: d p / d b = -R dt^2 / 2, d v / d b = -R dt.
         let acceleration_in_world =
             rotation * input.specific_force_in_body_mps2 - Vector3::new(0.0, 0.0, c.gravity_mps2);
         let mut a = StateMatrix::identity();
         a.fixed_view_mut::<3, 3>(BODY_POSITION, BODY_VELOCITY)
             .fill_diagonal(dt_s);
+        a.fixed_view_mut::<3, 3>(BODY_POSITION, ACCEL_BIAS)
+            .copy_from(&(rotation * (-0.5 * dt_s * dt_s)));
+        a.fixed_view_mut::<3, 3>(BODY_VELOCITY, ACCEL_BIAS)
+            .copy_from(&(rotation * -dt_s));
         let mut b = StateVector::zeros();
         b.fixed_rows_mut::<3>(BODY_POSITION)
             .copy_from(&(acceleration_in_world * (0.5 * dt_s * dt_s)));
@@ -250,6 +279,9 @@ impl StateEstimator {
         q_diagonal
             .fixed_rows_mut::<3>(BODY_VELOCITY)
             .fill(c.acceleration_noise_mps2_per_sqrt_hz.powi(2) * dt_s);
+        q_diagonal
+            .fixed_rows_mut::<3>(ACCEL_BIAS)
+            .fill(c.accel_bias_random_walk_mps2_per_sqrt_s.powi(2) * dt_s);
         for (leg, &is_settled) in settled.iter().enumerate() {
             let foot_noise = if is_settled {
                 c.stance_foot_noise_m_per_sqrt_s

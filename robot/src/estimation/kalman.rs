@@ -3,9 +3,10 @@
 
 use nalgebra::{SMatrix, SVector};
 
-/// Length of the state `[p_body, v_body, p_foot_LF, p_foot_RF, p_foot_LB, p_foot_RB]`, all in the
-/// world frame (m, m/s).
-pub const STATE_DIM: usize = 18;
+/// Length of the state `[p_body, v_body, p_foot_LF, p_foot_RF, p_foot_LB, p_foot_RB, b_accel]`:
+/// positions and velocity in the world frame (m, m/s), the accelerometer bias in the body (IMU)
+/// frame (m/s^2).
+pub const STATE_DIM: usize = 21;
 /// Rows of the measurement: 12 foot positions relative to the body, 12 body velocities from leg
 /// odometry, 4 foot heights.
 pub const MEASUREMENT_DIM: usize = 28;
@@ -23,6 +24,9 @@ pub type MeasurementMatrix = SMatrix<f64, MEASUREMENT_DIM, STATE_DIM>;
 pub(crate) const BODY_POSITION: usize = 0;
 /// First index of the body velocity in the state.
 pub(crate) const BODY_VELOCITY: usize = 3;
+
+/// First index of the accelerometer bias (body frame) in the state.
+pub(crate) const ACCEL_BIAS: usize = 18;
 
 /// First index of foot `leg`'s position in the state.
 pub(crate) const fn foot_position(leg: usize) -> usize {

@@ -1,9 +1,10 @@
 //! State estimation from the IMU, joint encoders and contact (sans-IO).
 //!
 //! [`StateEstimator`] is the linear Kalman filter of MIT Cheetah 3 (Bledt et al. 2018): state
-//! `[p_body, v_body, p_foot x 4]` in the world frame (18), orientation taken from the IMU's AHRS,
-//! the accelerometer driving the prediction and leg kinematics (foot positions, leg odometry,
-//! foot heights) correcting it. Feet in contact are anchors; swinging feet follow the kinematics.
+//! `[p_body, v_body, p_foot x 4]` in the world frame and the accelerometer bias `b_accel` in the
+//! body frame (21), orientation taken from the IMU's AHRS, the bias-corrected accelerometer
+//! driving the prediction and leg kinematics (foot positions, leg odometry, foot heights)
+//! correcting it (and, through the velocity, estimating the bias). Feet in contact are anchors; swinging feet follow the kinematics.
 //! Frames: world z up, gravity -z; the IMU frame is the body (trunk) frame. Per-leg arrays follow
 //! [`Leg`](foothold_protocol::Leg) order (LF, RF, LB, RB).
 //!

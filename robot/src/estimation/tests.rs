@@ -47,23 +47,41 @@ fn noise3(rng: &mut ChaCha8Rng, std: f64) -> Vector3<f64> {
     Vector3::new(noise(rng, std), noise(rng, std), noise(rng, std))
 }
 
+/// The accelerometer bias of the standing and crawling tests, body frame, m/s^2 (5-8 mg).
+const ACCEL_BIAS_MPS2: Vector3<f64> = Vector3::new(0.05, -0.03, 0.08);
+
 /// Worst position error (m) and speed (m/s) standing still for 10 s at 500 Hz.
-pub(super) fn stand(config: EstimatorConfig, seed: u64) -> (f64, f64) {
+fn stand(config: EstimatorConfig, seed: u64) -> (f64, f64) {
+    let (worst_position_m, worst_velocity_mps, _) =
+        stand_with_bias(config, seed, ACCEL_BIAS_MPS2, 0.0);
+    (worst_position_m, worst_velocity_mps)
+}
+
+/// Stand still, level and turned `yaw_rad` about world z, for 10 s at 500 Hz with an
+/// accelerometer bias of `bias_mps2` (body frame): worst position error (m), worst speed (m/s)
+/// and the estimator at the end.
+fn stand_with_bias(
+    config: EstimatorConfig,
+    seed: u64,
+    bias_mps2: Vector3<f64>,
+    yaw_rad: f64,
+) -> (f64, f64, StateEstimator) {
     let model = canine();
-    let (world_from_body, q) = standing_pose(&model);
+    let (mut world_from_body, q) = standing_pose(&model);
+    let heading = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_rad);
+    world_from_body.rotation = heading;
     let mut estimator = StateEstimator::new(config, &model).expect("valid");
     estimator.reset(world_from_body, &q).expect("finite");
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    // Noise about twice the simulator's defaults, plus an accelerometer bias the filter does not
-    // model: leg odometry must hold the velocity, the feet the position.
-    let bias_mps2 = Vector3::new(0.05, -0.03, 0.08);
+    // Noise about twice the simulator's defaults, plus an accelerometer bias the filter starts
+    // out not knowing: it must learn it from leg odometry and the anchored feet.
     let mut worst_position_m: f64 = 0.0;
     let mut worst_velocity_mps: f64 = 0.0;
     for _ in 0..5000 {
         // The body stays level; the AHRS reports it with noise, the accelerometer reads
         // gravity with noise and bias.
         let mut input = resting_input(q);
-        input.world_from_body = UnitQuaternion::from_scaled_axis(noise3(&mut rng, 0.002));
+        input.world_from_body = heading * UnitQuaternion::from_scaled_axis(noise3(&mut rng, 0.002));
         input.angular_velocity_in_body_radps = noise3(&mut rng, 0.005);
         input.specific_force_in_body_mps2 =
             Vector3::new(0.0, 0.0, 9.81) + bias_mps2 + noise3(&mut rng, 0.05);
@@ -81,7 +99,7 @@ pub(super) fn stand(config: EstimatorConfig, seed: u64) -> (f64, f64) {
         assert_eq!(*p, p.transpose(), "covariance stays exactly symmetric");
     }
     assert_eq!(estimator.rejected_steps(), 0);
-    (worst_position_m, worst_velocity_mps)
+    (worst_position_m, worst_velocity_mps, estimator)
 }
 
 #[test]
@@ -94,12 +112,63 @@ fn standing_still_drifts_under_one_mm_in_ten_seconds_with_noisy_imu() {
     );
     // The issue's bound is 1 mm over 10 s. The feet anchor the position: what is left is the
     // kinematic noise (~0.6 mm per sample: 2 mrad AHRS noise x ~0.3 m lever, encoder noise
-    // 2e-4 rad x 0.3 m) averaged over thousands of samples, plus the small share of the
-    // unmodelled bias the feet absorb. Measured 0.44 mm worst over the run (seed 7).
+    // 2e-4 rad x 0.3 m) averaged over thousands of samples, through feet allowed to creep
+    // 0.01 m/sqrt(s); the bias is estimated and removed (the worst error is the same without
+    // it). Measured 0.81 mm worst over the run (seed 7); 0.44 mm before the stance-foot noise
+    // was raised from 0.002 to 0.01.
     assert!(worst_position_m < 1e-3, "{worst_position_m} m");
     // Leg odometry averages 0.02 rad/s rate noise x ~0.3 m over four legs at 500 Hz: a few mm/s
-    // at worst (measured 5.3 mm/s peak), the bias adds well under 1 mm/s.
+    // at worst (measured 5.3 mm/s peak), the bias, once learnt, adds nothing.
     assert!(worst_velocity_mps < 0.01, "{worst_velocity_mps} m/s");
+}
+
+#[test]
+fn standing_still_estimates_a_constant_accelerometer_bias() {
+    // Standing, the leg odometry pins the velocity, so the accelerometer's mean error shows as
+    // an acceleration the feet do not confirm. The filter learns it with a steady-state
+    // standard deviation of about sqrt(sigma_a sigma_b) = sqrt(0.003 x 0.001) ~ 1.7e-3 m/s^2
+    // per axis (its own acceleration noise and bias random walk); the true residual is smaller
+    // (the test's white noise, 0.05 m/s^2 at 500 Hz plus 2 mrad tilt x g, averages to ~1e-3
+    // over the filter's ~3 s memory). We allow 4 sigma, 7.5e-3 m/s^2: a tenth of the bias
+    // ignored, a fifth of the smallest bias component. Measured at most 1.6e-3.
+    const TOLERANCE_MPS2: f64 = 7.5e-3;
+    let quarter_turn = std::f64::consts::FRAC_PI_2;
+    for (seed, bias_mps2, yaw_rad) in [
+        (7, ACCEL_BIAS_MPS2, 0.0),
+        // Turned a quarter: the bias is in the body frame, x forward of the body = world y.
+        (8, Vector3::new(-0.15, 0.1, -0.2), quarter_turn),
+        (9, Vector3::zeros(), -0.7),
+    ] {
+        let (_, worst_velocity_mps, estimator) =
+            stand_with_bias(EstimatorConfig::default(), seed, bias_mps2, yaw_rad);
+        let estimate_mps2 = estimator.accel_bias_mps2();
+        let error_mps2 = estimate_mps2 - bias_mps2;
+        let std_mps2 = estimator.accel_bias_std_mps2();
+        println!(
+            "standing 10 s, bias {:?}, yaw {yaw_rad:.2}: estimate {:?}, error {:?}, std {:?}, \
+             worst speed {:.2} mm/s",
+            bias_mps2.as_slice(),
+            estimate_mps2.as_slice(),
+            error_mps2.as_slice(),
+            std_mps2.as_slice(),
+            worst_velocity_mps * 1e3
+        );
+        for axis in 0..3 {
+            assert!(
+                error_mps2[axis].abs() < TOLERANCE_MPS2,
+                "axis {axis}: estimate {estimate_mps2:?}, true {bias_mps2:?}"
+            );
+            // Learnt from 0.1 m/s^2 down to about the steady state, and consistent with it.
+            assert!(std_mps2[axis] < 2.5e-3, "axis {axis}: std {std_mps2:?}");
+            assert!(
+                error_mps2[axis].abs() < 4.0 * std_mps2[axis],
+                "axis {axis}: error {error_mps2:?}, std {std_mps2:?}"
+            );
+        }
+        // Leg odometry noise as in the standing test, plus the transient while the bias is
+        // learnt (measured 8.2 mm/s peak for the 0.27 m/s^2 bias, 5.3 for the default one).
+        assert!(worst_velocity_mps < 0.02, "{worst_velocity_mps} m/s");
+    }
 }
 
 #[test]
@@ -196,6 +265,28 @@ fn config_validation_names_the_bad_field() {
     };
     assert!(config.validate().is_err());
     assert!(StateEstimator::new(config, &canine()).is_err());
+    let config = EstimatorConfig {
+        accel_bias_random_walk_mps2_per_sqrt_s: -1e-3,
+        ..EstimatorConfig::default()
+    };
+    assert!(matches!(
+        config.validate(),
+        Err(EstimatorError::InvalidConfig {
+            field: "accel_bias_random_walk_mps2_per_sqrt_s",
+            ..
+        })
+    ));
+    let config = EstimatorConfig {
+        initial_accel_bias_std_mps2: 0.0,
+        ..EstimatorConfig::default()
+    };
+    assert!(matches!(
+        config.validate(),
+        Err(EstimatorError::InvalidConfig {
+            field: "initial_accel_bias_std_mps2",
+            ..
+        })
+    ));
     assert!(EstimatorConfig::default().validate().is_ok());
     assert!(ContactConfig::default().validate().is_ok());
 }

@@ -1,5 +1,5 @@
-//! Synthetic crawl: a ground-truth trajectory, sensors synthesised from it with noise and bias,
-//! and the estimator's error after 3 m.
+//! Synthetic crawl: a ground-truth trajectory, sensors synthesised from it with noise and an
+//! accelerometer bias (which the filter estimates), and the estimator's error after 3 m.
 
 use foothold_protocol::Leg;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -33,7 +33,7 @@ const DIFF_H_S: f64 = 1e-4;
 const GRAVITY_MPS2: f64 = 9.81;
 
 /// Sensor noise, about twice the simulator's defaults, and an accelerometer bias the filter
-/// does not model.
+/// starts out not knowing.
 struct SensorNoise {
     orientation_rad: f64,
     gyro_radps: f64,
@@ -276,14 +276,16 @@ fn walk(config: EstimatorConfig, seed: u64, terrain_heights_known: bool) -> Walk
 // are not observable in absolute terms, so they drift only through touchdown hand-offs: each
 // new foothold inherits the body's error relative to the stance feet, about the kinematic noise
 // (~0.6 mm per sample: 2 mrad AHRS noise x ~0.3 m lever) averaged over the samples since the last
-// hand-off, plus the share of the unmodelled 0.05 m/s^2 bias the feet absorb; 60 hand-offs in
-// 3 m random-walk to about a millimetre. Without terrain heights z drifts the same way through
-// the held touchdown heights, each taken at the end of a ten-step settle (~0.6 mm, shared by
-// four feet): sqrt(60) x 0.3 mm ~ 2-3 mm. Measured: 2.9-3.3 mm with held heights (z dominating,
-// horizontal under 1 mm), 0.7 mm with terrain heights given. We assert the Done-when and a 1 cm
-// regression bound (three times the worst measured). Velocity: leg odometry is 0.02 rad/s rate
-// noise x ~0.3 m ~ 6 mm/s per leg and sample, averaged over three or four legs and the filter's
-// tens of milliseconds; measured RMS 2.3 mm/s, peak 7.5 mm/s; asserted 1 cm/s RMS, 3 cm/s peak.
+// hand-off, and the feet may creep 0.01 m/sqrt(s) in stance; 60 hand-offs in 3 m random-walk
+// to a millimetre or two. The accelerometer bias is estimated (learnt within the first seconds)
+// and removed. Without terrain heights z drifts the same way through the held touchdown
+// heights, each taken at the end of a ten-step settle (~0.6 mm, shared by four feet):
+// sqrt(60) x 0.3 mm ~ 2-3 mm. Measured: 3.3-4.0 mm final, 3.6-4.4 mm worst with held heights
+// (horizontal 1.5-2.1 mm), 0.7 mm with terrain heights given (1.1 mm worst). We assert the
+// Done-when and a 1 cm regression bound (over twice the worst measured). Velocity: leg odometry
+// is 0.02 rad/s rate noise x ~0.3 m ~ 6 mm/s per leg and sample, averaged over three or four
+// legs and the filter's tens of milliseconds; measured RMS 1.8 mm/s, peak 5.1 mm/s; asserted
+// 1 cm/s RMS, 3 cm/s peak.
 
 #[test]
 fn crawl_of_three_metres_ends_within_three_cm() {

@@ -3,7 +3,8 @@
 //! Plain code (no I/O, no Zenoh): [`TerrainPerception::update`] takes a sensor-frame cloud, the
 //! sensor mount `body_from_sensor` and the estimated `world_from_body`, and returns a
 //! [`TerrainOutput`] of plain per-cell vectors plus the region list and stair state. Buffers are
-//! sized once in [`TerrainPerception::new`]; an update allocates nothing.
+//! sized once in [`TerrainPerception::new`], except the list of binned points, which grows to the
+//! largest cloud seen; after that an update allocates nothing.
 //!
 //! The grid frame is centred at the body's x, y, has world z, and is rotated by the body yaw only
 //! (grid +x = heading, +y = left). Cell `(row, col)` is at `row * cols + col`, rows along +x,
@@ -11,11 +12,14 @@
 //!
 //! Module map:
 //! - `config`: [`PerceptionConfig`] (documented defaults, validated) and [`ConfigError`].
-//! - `heightmap`: grid layout, grid pose, binning of points into the highest z per cell.
-//! - `median`: 3x3 median filter (sorting network) replacing outliers and marking deep holes.
+//! - `heightmap`: grid layout, grid pose, binning of points into the highest z per cell, and
+//!   each cell's top-surface height (mean of its points near its filtered highest z).
+//! - `median`: two-pass 3x3 conditional median replacing outliers and marking deep holes.
 //! - `memory`: cells the cloud misses keep their previous height (at the same world position).
-//! - `normals`: PCA normals over 3x3 neighbourhoods with a closed-form 3x3 eigen solve.
-//! - `segmentation`: BFS planar regions with an angle and a step threshold.
+//! - `normals`: PCA normals over 3x3 neighbourhoods: a one-square-root closed form for full
+//!   windows, a closed-form 3x3 eigen solve for truncated ones.
+//! - `segmentation`: BFS planar regions with an angle and a step threshold, plus a plane-fit
+//!   test for cells whose truncated windows make their normals too noisy to judge.
 //! - `erosion`: safe cells by 3x3 cross erosion per plane, and the distance-to-edge field.
 //! - `stairs`: riser, tread and angle from the first and second step planes.
 //! - `state_machine`: OnGround/StartStairs/OnStairs/EndStairs and foothold-candidate counting.

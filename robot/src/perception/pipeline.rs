@@ -1,6 +1,7 @@
 //! The whole pipeline behind one `update`: buffers sized once in `new`, reused every tick.
 //!
-//! Stages: binning (highest z per cell) -> 3x3 median -> PCA normals -> BFS planes ->
+//! Stages: binning (highest z per cell) -> 3x3 median (spikes, holes) -> top-surface heights
+//! (mean of each cell's points near its filtered highest z) -> PCA normals -> BFS planes ->
 //! erosion and distance-to-edge -> stairs (estimate, candidate counts, state machine).
 
 use std::time::{Duration, Instant};

@@ -11,6 +11,14 @@
 //! while each stays well within 10 degrees of the mean. Regions with fewer than
 //! the minimum cell count are not planes: their cells get id 0 (and stay visited).
 //!
+//! An accepted region then grows by a plane test (see `Segmenter::grow_by_plane_fit`): cells
+//! whose 3x3 window is truncated (map border, voids, holes), and whose normals are therefore too
+//! noisy for the angle test, join when every height in their window lies on the region's fitted
+//! plane. Cells whose full window fails the angle test, or whose window reaches another level
+//! (the rows at a riser), never join, so the margins at edges are those of the noise-free case.
+//! The region's normal is the least-squares plane of all its cells, each weighted by the number
+//! of samples its height averages.
+//!
 //! Boundary representation: a region's boundary is the list of its cells (flat indices, BFS order)
 //! with at least one 4-neighbour outside the region or off the map, stored contiguously in one
 //! shared buffer; [`PlanarRegion::boundary`] is the range into it. Not a polygon.
