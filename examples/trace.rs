@@ -53,7 +53,7 @@ fn main() {
         state_period_s: 0.002,
         ..RobotConfig::default()
     };
-    let mut shadow_config = config.estimator.clone();
+    let mut shadow_config = config.estimator;
     if let Some(v) = env_f64("ACC_NOISE") {
         shadow_config.acceleration_noise_mps2_per_sqrt_hz = v;
     }
@@ -189,6 +189,7 @@ fn main() {
                 // body, and the true foot centre's speed (m/s), for stance diagnostics.
                 let true_body = BodyState::from_ground_truth(truth).unwrap();
                 print!(" kin=");
+                #[allow(clippy::needless_range_loop)] // several per-leg arrays, indexed alike
                 for leg in 0..4 {
                     let rel =
                         imu.world_from_body * model.legs()[leg].foot_in_body(&readings.q_rad[leg]);
@@ -224,10 +225,8 @@ fn main() {
                     kf.world_from_body.translation_m,
                     kf.footholds_in_world_m
                 ),
-                Outgoing::Health(h) => {
-                    if !h.notes.is_empty() {
-                        println!("  health {:?}", h.notes)
-                    }
+                Outgoing::Health(h) if !h.notes.is_empty() => {
+                    println!("  health {:?}", h.notes)
                 }
                 Outgoing::State(st) => {
                     planned = st.contacts;
@@ -236,7 +235,7 @@ fn main() {
                     let g = t.world_from_body.translation_m;
                     let d = diff(&e, &g);
                     max_robot_err = max_robot_err.max(norm(&d));
-                    if k % 50 == 0 {
+                    if k.is_multiple_of(50) {
                         let se = shadow.state().world_from_body.translation.vector;
                         println!(
                             "  est err ({:.3},{:.3},{:.3}) shadow err ({:.3},{:.3},{:.3}) est v {:?} true v {:?}",
@@ -259,11 +258,11 @@ fn main() {
             }
         }
         k += 1;
-        if k % 10 == 0 {
+        if k.is_multiple_of(10) {
             let t = sim.ground_truth();
             let q = t.world_from_body.rotation_xyzw;
             let p = t.world_from_body.translation_m;
-            if k % 50 == 0 {
+            if k.is_multiple_of(50) {
                 println!(
                     "t={:.3} p=({:.3},{:.3},{:.3}) q=({:.3},{:.3},{:.3},{:.3}) contacts={:?} fallen={} goal={:.3}",
                     sim.sim_time_s(),

@@ -16,7 +16,11 @@ fn print<T: Serialize + std::fmt::Debug>(report: &T, json: bool) -> anyhow::Resu
     Ok(())
 }
 
-pub fn run(target: BenchTarget, json: bool, network: &crate::NetworkArgs) -> anyhow::Result<ExitCode> {
+pub fn run(
+    target: BenchTarget,
+    json: bool,
+    network: &crate::NetworkArgs,
+) -> anyhow::Result<ExitCode> {
     eprintln!(
         "benchmark {target:?}: one thread, release build; figures depend on this machine and its load"
     );

@@ -13,7 +13,9 @@ use std::time::{Duration, Instant};
 use foothold_protocol::transport::{
     NodeRole, TypedPublisher, TypedSubscriber, ZenohOptions, open_session,
 };
-use foothold_protocol::{Controller, GroundTruth, HeightMap, ImuSample, JointState, Keys, PointCloud};
+use foothold_protocol::{
+    Controller, GroundTruth, HeightMap, ImuSample, JointState, Keys, PointCloud,
+};
 use foothold_robot::controller::{RobotConfig, RobotController};
 use foothold_robot::kinematics::QuadrupedModel;
 use foothold_sim::{Scenario, SimConfig, Simulation};
@@ -47,12 +49,17 @@ pub fn run(frames: usize, port_base: u16) -> anyhow::Result<LatencyReport> {
     let mut stand = sim.stand_controller();
 
     let robot_session = open_session(NodeRole::Robot, &options)?;
-    let mut controller =
-        RobotController::new(QuadrupedModel::canine()?, RobotConfig::default())?;
+    let mut controller = RobotController::new(QuadrupedModel::canine()?, RobotConfig::default())?;
     let stop = Arc::new(AtomicBool::new(false));
     let (robot_keys, robot_stop) = (keys.clone(), stop.clone());
     let robot = std::thread::spawn(move || {
-        foothold_robot::node::run(&robot_session, &robot_keys, &mut controller, &robot_stop, None)
+        foothold_robot::node::run(
+            &robot_session,
+            &robot_keys,
+            &mut controller,
+            &robot_stop,
+            None,
+        )
     });
 
     let session = open_session(NodeRole::Sim, &options)?;

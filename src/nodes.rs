@@ -179,7 +179,12 @@ fn deadline(seconds: Option<f64>) -> anyhow::Result<Option<Instant>> {
 }
 
 pub fn sim(args: &SimArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> {
-    let (_, mut sim) = simulation(&args.scenario, args.friction, args.seed, args.robot.as_ref())?;
+    let (_, mut sim) = simulation(
+        &args.scenario,
+        args.friction,
+        args.seed,
+        args.robot.as_ref(),
+    )?;
     let node = NodeConfig {
         robot_name: network.robot_name.clone(),
         zenoh: network.zenoh(),

@@ -88,8 +88,12 @@ pub fn simulation(
 
 impl TrialArgs {
     pub fn build(&self) -> anyhow::Result<Trial> {
-        let (scenario, sim) =
-            simulation(&self.scenario, self.friction, self.seed, self.robot.as_ref())?;
+        let (scenario, sim) = simulation(
+            &self.scenario,
+            self.friction,
+            self.seed,
+            self.robot.as_ref(),
+        )?;
         let model = match &self.robot {
             Some(path) => QuadrupedModel::from_urdf_path(path),
             None => QuadrupedModel::canine(),

@@ -363,8 +363,8 @@ impl RobotController {
         // the body never lurches faster than `max_body_speed_mps` (a lurch unloads the feet it
         // pitches away from, and they slide).
         let distance_m = (body.world_from_body.translation.vector - from.translation.vector).norm();
-        let shift_s = (1.875 * distance_m / self.config.max_body_speed_mps)
-            .max(self.config.gait.shift_s);
+        let shift_s =
+            (1.875 * distance_m / self.config.max_body_speed_mps).max(self.config.gait.shift_s);
         self.gait.stretch_shift(shift_s);
         self.plan.body = Some(BodyMotion {
             from,
