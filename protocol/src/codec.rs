@@ -17,7 +17,7 @@ use serde::de::DeserializeOwned;
 
 use crate::{
     Goal, GoalAck, GroundReactionForces, GroundTruth, Health, HeightMap, ImuSample, JointCommand,
-    JointState, Keyframe, PlanarRegions, PointCloud, RobotState, StairState,
+    JointState, Keyframe, PlanarRegions, PointCloud, RobotState, SimTerrain, StairState,
 };
 
 /// First two bytes of every message.
@@ -61,6 +61,8 @@ pub enum MessageKind {
     Health = 13,
     /// [`GroundTruth`]
     GroundTruth = 14,
+    /// [`SimTerrain`]
+    SimTerrain = 15,
 }
 
 /// A type that travels on the wire.
@@ -92,6 +94,7 @@ impl_message!(
     GoalAck,
     Health,
     GroundTruth,
+    SimTerrain,
 );
 
 /// Why bytes could not be decoded.

@@ -6,6 +6,7 @@
 //! | `sensors/imu` | [`ImuSample`](crate::ImuSample) | 500 Hz (each control tick) | sim |
 //! | `sensors/joints` | [`JointState`](crate::JointState) | 500 Hz (each control tick) | sim |
 //! | `sim/truth` | [`GroundTruth`](crate::GroundTruth) | 50 Hz | sim |
+//! | `sim/terrain` | [`SimTerrain`](crate::SimTerrain) | 1 Hz | sim |
 //! | `cmd/joints` | [`JointCommand`](crate::JointCommand) | 500 Hz | robot |
 //! | `state` | [`RobotState`](crate::RobotState) | 50 Hz | robot |
 //! | `perception/heightmap` | [`HeightMap`](crate::HeightMap) | 80 Hz (per cloud) | robot |
@@ -52,6 +53,8 @@ keys! {
     joints => "sensors/joints",
     /// Simulator ground truth.
     truth => "sim/truth",
+    /// The simulated terrain, for viewers.
+    terrain => "sim/terrain",
     /// Joint commands to the robot's joints.
     joint_command => "cmd/joints",
     /// The robot's state estimate.

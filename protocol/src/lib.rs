@@ -47,4 +47,7 @@ pub use leg::Leg;
 pub use plan::{ForceSource, GroundReactionForces, Keyframe};
 pub use sensors::{ImuSample, JointState, PointCloud};
 pub use state::{GroundTruth, RobotState, StateSource};
-pub use terrain::{HeightMap, NO_PLANE, PlanarRegion, PlanarRegions, StairPhase, StairState};
+pub use terrain::{
+    HeightMap, NO_PLANE, PlanarRegion, PlanarRegions, SimTerrain, StairPhase, StairState,
+    TerrainBox,
+};

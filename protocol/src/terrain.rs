@@ -121,3 +121,24 @@ pub struct StairState {
     /// Foothold candidates around the rear shoulders.
     pub rear_candidates: u32,
 }
+
+/// One solid box of the simulated terrain.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct TerrainBox {
+    /// Box pose `world_from_box`.
+    pub world_from_box: crate::Pose,
+    /// Half extents along the box's axes, m.
+    pub half_extents_m: [f64; 3],
+}
+
+/// The simulator's terrain as solid boxes, for viewers (never an input to the robot, which sees
+/// the terrain only through its depth sensor).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct SimTerrain {
+    /// Frame is `world`.
+    pub header: Header,
+    /// Scenario name.
+    pub scenario: String,
+    /// The boxes.
+    pub boxes: Vec<TerrainBox>,
+}

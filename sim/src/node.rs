@@ -19,7 +19,8 @@ use foothold_protocol::transport::{
     NodeRole, TransportError, TypedPublisher, TypedSubscriber, ZenohOptions, open_session,
 };
 use foothold_protocol::{
-    Controller, GroundTruth, ImuSample, JointCommand, JointState, Keys, PointCloud,
+    Controller, GroundTruth, Header, ImuSample, JointCommand, JointState, Keys, PointCloud,
+    SimTerrain, TerrainBox, frames,
 };
 use serde::Serialize;
 
@@ -108,6 +109,7 @@ struct Endpoint {
     joints: TypedPublisher<JointState>,
     cloud: TypedPublisher<PointCloud>,
     truth: TypedPublisher<GroundTruth>,
+    terrain: TypedPublisher<SimTerrain>,
     commands: TypedSubscriber<JointCommand>,
 }
 
@@ -139,6 +141,7 @@ pub fn run_node(
         joints: TypedPublisher::new(&session, keys.joints())?,
         cloud: TypedPublisher::new(&session, keys.cloud())?,
         truth: TypedPublisher::new(&session, keys.truth())?,
+        terrain: TypedPublisher::new(&session, keys.terrain())?,
         commands: TypedSubscriber::fifo(&session, keys.joint_command())?,
     };
     tracing::info!(
@@ -161,6 +164,27 @@ pub fn run_node(
     let mut robot_seen = false;
     let truth_period_s = 1.0 / config.truth_rate_hz.max(1.0e-3);
     let mut next_truth_s = 0.0;
+    let mut next_terrain_s = 0.0;
+    let terrain = SimTerrain {
+        header: Header::new(sim.stamp(), frames::WORLD, 0),
+        scenario: sim.scenario().name.clone(),
+        boxes: sim
+            .terrain()
+            .boxes()
+            .iter()
+            .map(|b| {
+                // A rotation about +y by -pitch raises the box's +x end (as `world_from_box`).
+                let half = -0.5 * b.pitch_up_rad;
+                TerrainBox {
+                    world_from_box: foothold_protocol::Pose {
+                        translation_m: b.center_m,
+                        rotation_xyzw: [0.0, half.sin(), 0.0, half.cos()],
+                    },
+                    half_extents_m: b.half_extents_m,
+                }
+            })
+            .collect(),
+    };
     let wall_start = Instant::now();
     let sim_start_s = sim.sim_time_s();
     loop {
@@ -174,6 +198,11 @@ pub fn run_node(
             break;
         }
         let now_s = sim.sim_time_s();
+        // The terrain, for viewers that join late: once per second of sim time.
+        if now_s + 1.0e-9 >= next_terrain_s {
+            next_terrain_s += 1.0;
+            endpoint.terrain.put(&terrain)?;
+        }
         let with_truth = now_s + 1.0e-9 >= next_truth_s;
         if with_truth {
             next_truth_s += truth_period_s;

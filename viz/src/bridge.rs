@@ -77,6 +77,7 @@ pub fn dispatch(logger: &mut Logger, keys: &Keys, key: &str, payload: &[u8]) -> 
         "sensors/cloud" => log::<PointCloud>(payload, logger, Logger::log_point_cloud),
         "sensors/joints" => log::<JointState>(payload, logger, Logger::log_joint_state),
         "sim/truth" => log::<GroundTruth>(payload, logger, Logger::log_ground_truth),
+        "sim/terrain" => log::<foothold_protocol::SimTerrain>(payload, logger, Logger::log_terrain),
         "state" => log::<RobotState>(payload, logger, Logger::log_robot_state),
         "perception/heightmap" => log::<HeightMap>(payload, logger, Logger::log_height_map),
         "perception/planes" => log::<PlanarRegions>(payload, logger, Logger::log_planes),

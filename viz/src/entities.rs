@@ -2,6 +2,7 @@
 //!
 //! ```text
 //! world                          the scenario's inertial frame (z up)
+//! world/terrain                  the simulated terrain (boxes), when a simulator publishes it
 //! world/body                     true trunk pose (Transform3D world_from_body)
 //! world/body/links/<link>        each URDF link (Transform3D body_from_link + its shapes)
 //! world/body/depth_sensor        the sensor mount (body_from_sensor); .../cloud: the point cloud
@@ -19,6 +20,8 @@
 //! logs                           text: goal acks, fallbacks, health notes
 //! ```
 
+/// The simulated terrain.
+pub const TERRAIN: &str = "world/terrain";
 /// See the module docs.
 pub const BODY: &str = "world/body";
 /// Prefix of link entities.

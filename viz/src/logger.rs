@@ -22,6 +22,7 @@ pub struct Logger {
     rec: RecordingStream,
     model: Option<RobotModel>,
     links_logged: bool,
+    terrain_logged: bool,
     /// Sim time of the last logged bulky message per kind (height map, planes, cloud), s.
     last_bulky_s: HashMap<&'static str, f64>,
     /// Bulky messages (height maps, planes, clouds) are logged at most this often, s.
@@ -83,6 +84,7 @@ impl Logger {
             rec,
             model,
             links_logged: false,
+            terrain_logged: false,
             last_bulky_s: HashMap::new(),
             bulky_period_s: 0.1,
             counts: HashMap::new(),
@@ -254,6 +256,41 @@ impl Logger {
             &rerun::Points3D::new(cloud.points_m.iter().copied())
                 .with_radii([0.004])
                 .with_colors([[200, 200, 200]]),
+        )
+    }
+
+    /// The simulated terrain as solid boxes (logged once: it does not change).
+    pub fn log_terrain(&mut self, terrain: &foothold_protocol::SimTerrain) -> RrResult {
+        *self.counts.entry("SimTerrain").or_default() += 1;
+        if self.terrain_logged {
+            return Ok(());
+        }
+        self.terrain_logged = true;
+        let centres: Vec<[f32; 3]> = terrain
+            .boxes
+            .iter()
+            .map(|b| translation(&b.world_from_box))
+            .collect();
+        let rotations: Vec<rerun::Quaternion> = terrain
+            .boxes
+            .iter()
+            .map(|b| {
+                let [x, y, z, w] = b.world_from_box.rotation_xyzw.map(|v| v as f32);
+                rerun::Quaternion::from_xyzw([x, y, z, w])
+            })
+            .collect();
+        self.rec.log_static(
+            e::TERRAIN,
+            &rerun::Boxes3D::from_centers_and_half_sizes(
+                centres,
+                terrain
+                    .boxes
+                    .iter()
+                    .map(|b| b.half_extents_m.map(|v| v as f32)),
+            )
+            .with_quaternions(rotations)
+            .with_colors([[120, 110, 95]])
+            .with_fill_mode(rerun::FillMode::Solid),
         )
     }
 
