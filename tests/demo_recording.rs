@@ -56,6 +56,7 @@ fn headless_demo_records_an_rrd_the_rerun_cli_accepts_with_every_kind_of_entity(
         ("/world/control/grf", "Arrows3D"),
         ("/maps/heightmap", "Image"),
         ("/world/body/depth_sensor/cloud", "Points3D"),
+        ("/world/terrain", "Boxes3D"),
     ] {
         let found = listing
             .lines()
