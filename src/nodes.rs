@@ -342,14 +342,20 @@ pub fn demo(args: &DemoArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> 
         tracing::warn!("the robot node did not come up: no goal sent");
     }
 
+    // Progress: a spinner on a terminal, a plain log line every 5 s otherwise.
+    let interactive = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let bar = indicatif::ProgressBar::new_spinner();
     if let Some(t) = until {
+        let mut next_line = Instant::now();
         while Instant::now() < t && !sim_thread.is_finished() {
-            bar.set_message(format!(
-                "recording, {:.0} s left",
-                (t - Instant::now()).as_secs_f64()
-            ));
-            bar.tick();
+            let left_s = (t - Instant::now()).as_secs_f64();
+            if interactive {
+                bar.set_message(format!("running, {left_s:.0} s left"));
+                bar.tick();
+            } else if Instant::now() >= next_line {
+                tracing::info!("demo running, {left_s:.0} s left");
+                next_line += Duration::from_secs(5);
+            }
             std::thread::sleep(Duration::from_millis(200));
         }
     } else {
