@@ -9,6 +9,16 @@ use std::time::{Duration, Instant};
 use foothold_protocol::transport::{NodeRole, TypedSubscriber, ZenohOptions, open_session};
 use foothold_protocol::{GroundTruth, Keyframe, Keys};
 
+/// The tests of this file each start several node processes; on a 2-core machine they would
+/// starve each other (and the timing-sensitive one) if they ran in parallel.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 /// A node process, killed when dropped.
 struct Node(Child);
 
@@ -63,6 +73,7 @@ fn keyframes_within(sub: &TypedSubscriber<Keyframe>, window: Duration) -> usize 
 
 #[test]
 fn a_python_goal_is_acknowledged_and_starts_walking_and_a_nan_goal_is_refused() {
+    let _serial = serial();
     let port_base = common::free_port_base();
     let _sim = node(
         port_base,
@@ -131,6 +142,7 @@ fn sim_seconds_within(truth: &TypedSubscriber<GroundTruth>, window: Duration) ->
 
 #[test]
 fn a_viewer_that_dies_does_not_slow_or_stop_the_robot_loop() {
+    let _serial = serial();
     let port_base = common::free_port_base();
     let dir = std::env::temp_dir().join(format!("foothold-viz-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
@@ -149,21 +161,72 @@ fn a_viewer_that_dies_does_not_slow_or_stop_the_robot_loop() {
     let session = open_session(NodeRole::Client, &options).expect("session");
     let keys = Keys::new("default").expect("name");
     let truth = TypedSubscriber::<GroundTruth>::fifo(&session, keys.truth()).expect("sub");
-    std::thread::sleep(Duration::from_secs(3));
+    // Warm up: the loop's rate settles once the robot's map has filled (its first seconds run
+    // faster than what follows, with or without a viewer).
+    std::thread::sleep(Duration::from_secs(8));
     let window = Duration::from_secs(3);
     let with_viewer = sim_seconds_within(&truth, window);
     let _ = viz.0.kill();
     let _ = viz.0.wait();
-    let without_viewer = sim_seconds_within(&truth, window);
+    // The better of two windows, so a passing burst of load from elsewhere on the machine is
+    // not mistaken for the robot waiting on a dead subscriber.
+    let without_viewer = sim_seconds_within(&truth, window).max(sim_seconds_within(&truth, window));
+    eprintln!(
+        "sim seconds per 3 s: {with_viewer:.2} with the viewer, {without_viewer:.2} after it died"
+    );
     assert!(
         with_viewer > 0.5,
         "the loop was not running: {with_viewer} sim s"
     );
     // Lockstep: sim time only advances when the robot answers each tick, so the rate of sim
-    // time is the robot loop's rate. A dead subscriber must not take it below half.
+    // time is the robot loop's rate. That rate varies 2-3x between windows on a loaded 2-core
+    // machine whether or not the viewer dies (measured with the viewer kept alive: 6.7 then 3.7
+    // and 18.5 then 6.9 sim s per 3 s), so the check is against stalls, not small slowdowns:
+    // a loop blocked on a dead subscriber (Zenoh's default waits up to 50 ms per fragmented
+    // sample) would fall far below both bounds.
     assert!(
-        without_viewer > 0.5 * with_viewer,
+        without_viewer > 0.3 * with_viewer && without_viewer > 1.0,
         "robot loop slowed from {with_viewer:.2} to {without_viewer:.2} sim s per 3 s when the viewer died"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_viewer_serves_the_web_viewer_on_the_chosen_port() {
+    let _serial = serial();
+    use std::io::{Read, Write};
+    let port_base = common::free_port_base();
+    let web = common::free_port_base();
+    let (web_port, grpc_port) = (web.to_string(), (web + 1).to_string());
+    let _viz = node(
+        port_base,
+        &[
+            "viz",
+            "--serve-web",
+            "--web-port",
+            &web_port,
+            "--grpc-port",
+            &grpc_port,
+        ],
+    );
+    let deadline = Instant::now() + common::TIMEOUT;
+    let page = loop {
+        let attempt = std::net::TcpStream::connect(("127.0.0.1", web)).and_then(|mut stream| {
+            stream.write_all(b"GET / HTTP/1.0\r\nHost: localhost\r\n\r\n")?;
+            let mut page = String::new();
+            stream.read_to_string(&mut page)?;
+            Ok(page)
+        });
+        match attempt {
+            Ok(page) if !page.is_empty() => break page,
+            _ if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(200)),
+            other => panic!("no web viewer on port {web}: {other:?}"),
+        }
+    };
+    assert!(
+        page.starts_with("HTTP/1.") && page.contains(" 200 "),
+        "{}",
+        &page[..page.len().min(200)]
+    );
+    assert!(page.contains("web viewer"), "not the Rerun web viewer page");
 }

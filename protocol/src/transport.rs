@@ -156,6 +156,14 @@ pub fn zenoh_config(
     // would try each endpoint once and never again).
     insert(&mut config, "connect/timeout_ms", "-1")?;
     insert(&mut config, "connect/exit_on_failure", "false")?;
+    // A dead or slow subscriber (a viewer that was killed) must not hold up a control loop:
+    // droppable samples wait at most 0.1 ms for queue space (Zenoh's default is 1 ms, and 50 ms
+    // for fragmented ones such as point clouds and height maps).
+    insert(
+        &mut config,
+        "transport/link/tx/queue/congestion_control/drop",
+        "{ wait_before_drop: 100, max_wait_before_drop_fragments: 1000 }",
+    )?;
     insert(
         &mut config,
         "connect/retry",
