@@ -32,6 +32,10 @@ pub fn run(
             print(&report, json)?;
         }
         BenchTarget::Mpc => print(&benchmarks::mpc::run(1000), json)?,
+        BenchTarget::Planning => {
+            let keyframes = 2000;
+            print(&benchmarks::planning::run(keyframes)?, json)?
+        }
         BenchTarget::Latency => print(&crate::latency::run(200, network.port_base)?, json)?,
         BenchTarget::Sim => {
             let report = foothold_sim::bench::run(&foothold_sim::SimBenchConfig::default())?;

@@ -87,6 +87,8 @@ enum BenchTarget {
     Sim,
     /// Cloud-to-height-map latency through Zenoh over loopback, 200 frames.
     Latency,
+    /// Footstep + body-pose planning per keyframe on a Stairs II map.
+    Planning,
 }
 
 fn main() -> ExitCode {

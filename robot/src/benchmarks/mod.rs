@@ -2,3 +2,4 @@
 
 pub mod mpc;
 pub mod perception;
+pub mod planning;
