@@ -212,6 +212,7 @@ landing_m = 0.4
             translation_m: [0.25, 0.0, 0.0],
             rotation_xyzw: [0.0, half_pitch.sin(), 0.0, half_pitch.cos()],
         },
+        second_body_from_sensor: None,
         horizontal_fov_rad: 90f64.to_radians(),
         vertical_fov_rad: 70f64.to_radians(),
         width_px: 48,
@@ -260,21 +261,24 @@ fn depth_cloud_covers_the_ground_around_all_four_feet() {
     let mut sim = Simulation::new(&flat(0.8), &SimConfig::default()).unwrap();
     stand_for(&mut sim, 0.5);
     let (points, trunk_x) = cloud_in_world(&mut sim);
-    // 10 cm bins over the footprint and a margin (feet at x +-0.22, y +-0.16): each has points.
-    for ix in -4..4 {
-        for iy in -3..3 {
-            let (x0, y0) = (ix as f64 * 0.1, iy as f64 * 0.1);
-            let hits = points
-                .iter()
-                .filter(|p| {
-                    let x = p.x - trunk_x;
-                    x >= x0 && x < x0 + 0.1 && p.y >= y0 && p.y < y0 + 0.1
-                })
-                .count();
-            assert!(
-                hits > 0,
-                "no points in the bin at x {x0:.1}, y {y0:.1} around the trunk"
-            );
+    // 5 cm bins over +-10 cm around each foot (x +-0.22, y +-0.16): each has points, so every
+    // foot, the hind feet included, has ground to choose footholds from.
+    for (fx, fy) in [(0.22, 0.16), (0.22, -0.16), (-0.22, 0.16), (-0.22, -0.16)] {
+        for ix in -2..2 {
+            for iy in -2..2 {
+                let (x0, y0) = (fx + ix as f64 * 0.05, fy + iy as f64 * 0.05);
+                let hits = points
+                    .iter()
+                    .filter(|p| {
+                        let x = p.x - trunk_x;
+                        x >= x0 && x < x0 + 0.05 && p.y >= y0 && p.y < y0 + 0.05
+                    })
+                    .count();
+                assert!(
+                    hits > 0,
+                    "no points in the bin at x {x0:.2}, y {y0:.2} around the trunk"
+                );
+            }
         }
     }
 }

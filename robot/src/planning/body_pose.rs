@@ -22,7 +22,7 @@ use crate::perception::StairState;
 /// Parameters of the body pose planner.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyPoseConfig {
-    /// Body height above the mean stance-foot (sphere centre) height, m. Default 0.33.
+    /// Body height above the mean height of the four feet (sphere centres), m. Default 0.33.
     pub nominal_height_m: f64,
     /// CoM shift at Start Stairs, fraction of the hip base. Default 0.1 (the paper's Stairs II).
     pub lambda_start: f64,
@@ -210,11 +210,10 @@ pub fn plan_body_pose(config: &BodyPoseConfig, query: &BodyPoseQuery) -> BodyPos
         target = current + (target - current) * scale;
     }
     let com = clamp_into(&triangle, target, config.support_margin_m);
-    let mean_z = stance
-        .iter()
-        .map(|&i| query.feet_in_world[i].z)
-        .sum::<f64>()
-        / 3.0;
+    // Height over the mean of all four feet, not of the three stance feet: with the front feet
+    // a riser or two above the hind feet, the stance mean jumps by a third of that from one shift
+    // to the next and the hind legs overreach.
+    let mean_z = query.feet_in_world.iter().map(|f| f.z).sum::<f64>() / 4.0;
     let world_from_body = Isometry3::from_parts(
         Translation3::new(com.x, com.y, mean_z + config.nominal_height_m),
         UnitQuaternion::from_euler_angles(0.0, pitch, yaw),

@@ -20,19 +20,24 @@ use crate::terrain::TERRAIN_GROUP;
 pub struct DepthConfig {
     /// Produce point clouds at all. Default true.
     pub enabled: bool,
-    /// Mounting pose `body_from_sensor`. Default: under the trunk, 5 cm ahead of its origin,
-    /// looking straight down with a wide field of view (as the belly and side cameras of real
-    /// quadrupeds together do), so the ground under all four feet and about 0.45 m around is
-    /// seen at a standing height of 0.35 m. A forward-only sensor never sees under the hind legs:
-    /// they would have no footholds until the map memory had been carried 0.5 m.
+    /// Mounting pose `body_from_sensor` of the (front) camera. Default: 0.25 m ahead of the
+    /// trunk origin (the canine's front face), pitched 65 degrees down: with the default field
+    /// of view it sees from about 0.05 m ahead of the trunk origin (standing) to well beyond the
+    /// 1 m map, so the treads of stairs ahead are seen from above.
     pub body_from_sensor: WirePose,
-    /// Horizontal field of view, rad. Default 100 degrees.
+    /// A second camera of the same kind and rate, `body_from_second_sensor`; its hits are
+    /// expressed in the first camera's frame, so the rig still gives one [`PointCloud`] in the
+    /// frame of `body_from_sensor`. Default: a rear camera mirroring the front one (0.25 m
+    /// behind the trunk origin, looking back and 65 degrees down), so the ground under the hind
+    /// feet is seen too. `None` for a single camera.
+    pub second_body_from_sensor: Option<WirePose>,
+    /// Horizontal field of view, rad. Default 90 degrees.
     pub horizontal_fov_rad: f64,
-    /// Vertical field of view, rad. Default 100 degrees.
+    /// Vertical field of view, rad. Default 110 degrees.
     pub vertical_fov_rad: f64,
-    /// Rays per row. Default 64.
+    /// Rays per row. Default 48.
     pub width_px: usize,
-    /// Rows. Default 64.
+    /// Rows. Default 44.
     pub height_px: usize,
     /// Scan rate, Hz. Default 80 (the paper's terrain-awareness rate). Scans happen on the first
     /// control tick at or after each period.
@@ -49,17 +54,22 @@ pub struct DepthConfig {
 
 impl Default for DepthConfig {
     fn default() -> Self {
-        let half_pitch = 0.5 * 90f64.to_radians();
+        let (s, c) = (0.5 * 65f64.to_radians()).sin_cos();
         DepthConfig {
             enabled: true,
             body_from_sensor: WirePose {
-                translation_m: [0.05, 0.0, -0.06],
-                rotation_xyzw: [0.0, half_pitch.sin(), 0.0, half_pitch.cos()],
+                translation_m: [0.25, 0.0, 0.0],
+                rotation_xyzw: [0.0, s, 0.0, c],
             },
-            horizontal_fov_rad: 100f64.to_radians(),
-            vertical_fov_rad: 100f64.to_radians(),
-            width_px: 64,
-            height_px: 64,
+            // Rz(pi) * Ry(65 deg): the view axis points back and down.
+            second_body_from_sensor: Some(WirePose {
+                translation_m: [-0.25, 0.0, 0.0],
+                rotation_xyzw: [-s, 0.0, c, 0.0],
+            }),
+            horizontal_fov_rad: 90f64.to_radians(),
+            vertical_fov_rad: 110f64.to_radians(),
+            width_px: 48,
+            height_px: 44,
             rate_hz: 80.0,
             min_range_m: 0.05,
             max_range_m: 3.0,
@@ -77,13 +87,26 @@ impl DepthConfig {
                 "must be finite",
             ));
         }
-        let q = self.body_from_sensor.rotation_xyzw;
-        let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if (norm - 1.0).abs() > 1.0e-3 {
-            return Err(InvalidField::new(
-                "depth.body_from_sensor.rotation_xyzw",
-                format!("must be a unit quaternion, norm is {norm}"),
-            ));
+        let mounts = [
+            ("depth.body_from_sensor", Some(&self.body_from_sensor)),
+            (
+                "depth.second_body_from_sensor",
+                self.second_body_from_sensor.as_ref(),
+            ),
+        ];
+        for (field, mount) in mounts {
+            let Some(mount) = mount else { continue };
+            if !mount.is_finite() {
+                return Err(InvalidField::new(field, "must be finite"));
+            }
+            let q = mount.rotation_xyzw;
+            let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if (norm - 1.0).abs() > 1.0e-3 {
+                return Err(InvalidField::new(
+                    field,
+                    format!("rotation must be a unit quaternion, norm is {norm}"),
+                ));
+            }
         }
         check_positive("depth.horizontal_fov_rad", self.horizontal_fov_rad, 3.1)?;
         check_positive("depth.vertical_fov_rad", self.vertical_fov_rad, 3.1)?;
@@ -118,13 +141,17 @@ impl DepthConfig {
 
     /// `body_from_sensor` as a rapier pose.
     pub(crate) fn body_from_sensor(&self) -> Pose {
-        let t = self.body_from_sensor.translation_m;
-        let q = self.body_from_sensor.rotation_xyzw;
-        Pose::from_parts(
-            Vector::new(t[0] as Real, t[1] as Real, t[2] as Real),
-            Rotation::from_xyzw(q[0] as Real, q[1] as Real, q[2] as Real, q[3] as Real).normalize(),
-        )
+        rapier_pose(&self.body_from_sensor)
     }
+}
+
+fn rapier_pose(pose: &WirePose) -> Pose {
+    let t = pose.translation_m;
+    let q = pose.rotation_xyzw;
+    Pose::from_parts(
+        Vector::new(t[0] as Real, t[1] as Real, t[2] as Real),
+        Rotation::from_xyzw(q[0] as Real, q[1] as Real, q[2] as Real, q[3] as Real).normalize(),
+    )
 }
 
 /// The depth sensor: ray directions computed once, the cloud buffer reused every scan.
@@ -132,6 +159,8 @@ impl DepthConfig {
 pub struct DepthSensor {
     config: DepthConfig,
     body_from_sensor: Pose,
+    /// The second camera's mount, `body_from_second_sensor`, if any.
+    body_from_second: Option<Pose>,
     directions_in_sensor: Vec<Vector>,
     cloud: PointCloud,
 }
@@ -160,10 +189,11 @@ impl DepthSensor {
         }
         DepthSensor {
             body_from_sensor: config.body_from_sensor(),
+            body_from_second: config.second_body_from_sensor.as_ref().map(rapier_pose),
             cloud: PointCloud {
                 header: Header::new(Stamp::default(), frames::DEPTH_SENSOR, 0),
                 body_from_sensor: config.body_from_sensor,
-                points_m: Vec::with_capacity(w * h),
+                points_m: Vec::with_capacity(2 * w * h),
             },
             directions_in_sensor,
             config,
@@ -180,9 +210,10 @@ impl DepthSensor {
         self.config.enabled
     }
 
-    /// Number of rays per scan.
+    /// Number of rays per scan (all cameras).
     pub fn rays_per_scan(&self) -> usize {
-        self.directions_in_sensor.len()
+        let cameras = 1 + usize::from(self.body_from_second.is_some());
+        cameras * self.directions_in_sensor.len()
     }
 
     /// Casts every ray from the sensor at `world_from_body` into the terrain.
@@ -194,28 +225,35 @@ impl DepthSensor {
         queries: &QueryPipeline<'_>,
         rng: &mut ChaCha8Rng,
     ) {
-        let world_from_sensor = *world_from_body * self.body_from_sensor;
-        let origin = world_from_sensor.translation;
-        let rotation = world_from_sensor.rotation;
         let c = &self.config;
         let max_range = c.max_range_m as Real;
         self.cloud.header.stamp = stamp;
         self.cloud.header.seq = seq;
         self.cloud.points_m.clear();
-        for dir in &self.directions_in_sensor {
-            let ray = Ray::new(origin, rotation * *dir);
-            let Some((_, toi)) = queries.cast_ray(&ray, max_range, true) else {
-                continue;
-            };
-            if (toi as f64) < c.min_range_m {
-                continue;
+        // Each camera casts the same ray grid; hits land in the first camera's frame.
+        let sensor_from_body = self.body_from_sensor.inverse();
+        let cameras = [Some(self.body_from_sensor), self.body_from_second];
+        for body_from_camera in cameras.into_iter().flatten() {
+            let world_from_camera = *world_from_body * body_from_camera;
+            let sensor_from_camera = sensor_from_body * body_from_camera;
+            for dir in &self.directions_in_sensor {
+                let ray = Ray::new(
+                    world_from_camera.translation,
+                    world_from_camera.rotation * *dir,
+                );
+                let Some((_, toi)) = queries.cast_ray(&ray, max_range, true) else {
+                    continue;
+                };
+                if (toi as f64) < c.min_range_m {
+                    continue;
+                }
+                if c.dropout_probability > 0.0 && rng.random::<f64>() < c.dropout_probability {
+                    continue;
+                }
+                let range = toi as f64 + gaussian(rng, c.range_noise_m);
+                let p = sensor_from_camera * (*dir * range as Real);
+                self.cloud.points_m.push([p.x, p.y, p.z]);
             }
-            if c.dropout_probability > 0.0 && rng.random::<f64>() < c.dropout_probability {
-                continue;
-            }
-            let range = toi as f64 + gaussian(rng, c.range_noise_m);
-            let p = *dir * range as Real;
-            self.cloud.points_m.push([p.x, p.y, p.z]);
         }
     }
 
