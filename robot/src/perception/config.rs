@@ -95,7 +95,7 @@ pub struct PerceptionConfig {
     /// Largest tilt of a tread plane's normal from vertical, rad. Default 0.1745 (10 degrees).
     pub stair_max_tilt_rad: f64,
     /// Shoulder x, y in the body frame, m, order LF, RF, LB, RB; the node should set these from
-    /// the URDF's hip joints. Default +-0.2 x, +-0.1 y (placeholder of Canine's size).
+    /// the URDF's hip joints (`RobotController` does). Default +-0.2 x, +-0.1 y (about the canine's).
     pub shoulders_in_body_m: [[f64; 2]; 4],
     /// Foothold candidates are safe cells within this of a shoulder's x, y, m. Default 0.10.
     pub candidate_radius_m: f64,
