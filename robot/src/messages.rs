@@ -111,16 +111,10 @@ mod tests {
     #[test]
     fn messages_of_a_stairs_map_are_consistent_and_nan_free() {
         let mut perception = TerrainPerception::new(PerceptionConfig::default()).expect("config");
-        let terrain = synthetic::Terrain::stairs_ii(0.2);
-        let world_from_body = synthetic::body_pose_over(&terrain, [0.0, 0.0], 0.35, 0.0, 0.0);
-        let body_from_sensor = synthetic::example_body_from_sensor();
-        let mut points = Vec::new();
-        synthetic::generate_cloud(
-            &terrain,
+        let (points, body_from_sensor, world_from_body) = synthetic::scene(
+            &synthetic::Terrain::stairs_ii(0.2),
+            0.35,
             &synthetic::CloudConfig::default(),
-            &world_from_body,
-            &body_from_sensor,
-            &mut points,
         );
         let output = perception
             .update(&points, &body_from_sensor, &world_from_body)

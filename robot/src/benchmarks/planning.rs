@@ -37,16 +37,10 @@ pub enum PlanningBenchError {
 pub fn run(keyframes: usize) -> Result<PlanningBenchReport, PlanningBenchError> {
     let setup = |e: &dyn std::fmt::Display| PlanningBenchError::Setup(e.to_string());
     let model = QuadrupedModel::canine().map_err(|e| setup(&e))?;
-    let terrain = synthetic::Terrain::stairs_ii(0.1);
-    let world_from_body = synthetic::body_pose_over(&terrain, [0.0, 0.0], 0.35, 0.0, 0.0);
-    let body_from_sensor = synthetic::example_body_from_sensor();
-    let mut points = Vec::new();
-    synthetic::generate_cloud(
-        &terrain,
+    let (points, body_from_sensor, world_from_body) = synthetic::scene(
+        &synthetic::Terrain::stairs_ii(0.1),
+        0.35,
         &synthetic::CloudConfig::default(),
-        &world_from_body,
-        &body_from_sensor,
-        &mut points,
     );
     let mut perception =
         TerrainPerception::new(PerceptionConfig::default()).map_err(|e| setup(&e))?;

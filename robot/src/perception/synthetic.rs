@@ -297,6 +297,27 @@ pub fn generate_cloud(
     }
 }
 
+/// A ready scene: `terrain` seen from a body `height_m` above the origin (level, heading +x)
+/// through [`example_body_from_sensor`], sampled with `config`. Returns the sensor-frame points,
+/// `body_from_sensor` and `world_from_body`, as [`super::TerrainPerception::update`] takes them.
+pub fn scene(
+    terrain: &Terrain,
+    height_m: f64,
+    config: &CloudConfig,
+) -> (Vec<[f32; 3]>, Isometry3<f64>, Isometry3<f64>) {
+    let world_from_body = body_pose_over(terrain, [0.0, 0.0], height_m, 0.0, 0.0);
+    let body_from_sensor = example_body_from_sensor();
+    let mut points = Vec::new();
+    generate_cloud(
+        terrain,
+        config,
+        &world_from_body,
+        &body_from_sensor,
+        &mut points,
+    );
+    (points, body_from_sensor, world_from_body)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

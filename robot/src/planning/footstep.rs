@@ -246,21 +246,12 @@ mod tests {
 
     /// Stairs II (tread 0.20 m, riser 0.15 m) seen from a body 0.35 m above the first tread.
     fn stairs_ii_map() -> TerrainPerception {
-        let terrain = synthetic::Terrain::stairs_ii(0.1);
-        let world_from_body = synthetic::body_pose_over(&terrain, [0.0, 0.0], 0.35, 0.0, 0.0);
-        let body_from_sensor = synthetic::example_body_from_sensor();
         let config = synthetic::CloudConfig {
             points: 40_000,
             ..synthetic::CloudConfig::default()
         };
-        let mut points = Vec::new();
-        synthetic::generate_cloud(
-            &terrain,
-            &config,
-            &world_from_body,
-            &body_from_sensor,
-            &mut points,
-        );
+        let (points, body_from_sensor, world_from_body) =
+            synthetic::scene(&synthetic::Terrain::stairs_ii(0.1), 0.35, &config);
         let mut perception = TerrainPerception::new(PerceptionConfig::default()).expect("config");
         perception
             .update(&points, &body_from_sensor, &world_from_body)
