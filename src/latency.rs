@@ -48,19 +48,9 @@ pub fn run(frames: usize, port_base: u16) -> anyhow::Result<LatencyReport> {
     let mut sim = Simulation::new(&scenario, &SimConfig::default())?;
     let mut stand = sim.stand_controller();
 
-    let robot_session = open_session(NodeRole::Robot, &options)?;
-    let mut controller = RobotController::new(QuadrupedModel::canine()?, RobotConfig::default())?;
+    let controller = RobotController::new(QuadrupedModel::canine()?, RobotConfig::default())?;
     let stop = Arc::new(AtomicBool::new(false));
-    let (robot_keys, robot_stop) = (keys.clone(), stop.clone());
-    let robot = std::thread::spawn(move || {
-        foothold_robot::node::run(
-            &robot_session,
-            &robot_keys,
-            &mut controller,
-            &robot_stop,
-            None,
-        )
-    });
+    let robot = crate::nodes::spawn_robot_node(controller, &keys, &options, &stop)?;
 
     let session = open_session(NodeRole::Sim, &options)?;
     let cloud_pub = TypedPublisher::<PointCloud>::new(&session, keys.cloud())?;

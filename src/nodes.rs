@@ -270,6 +270,24 @@ pub fn viz(args: &VizArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The robot node on its own Zenoh session and thread, until `stop` is set.
+pub fn spawn_robot_node(
+    mut controller: RobotController,
+    keys: &Keys,
+    options: &foothold_protocol::transport::ZenohOptions,
+    stop: &Arc<AtomicBool>,
+) -> anyhow::Result<
+    std::thread::JoinHandle<
+        Result<foothold_robot::node::RobotNodeReport, foothold_robot::node::RobotNodeError>,
+    >,
+> {
+    let session = open_session(NodeRole::Robot, options)?;
+    let (keys, stop) = (keys.clone(), stop.clone());
+    Ok(std::thread::Builder::new()
+        .name("robot".into())
+        .spawn(move || foothold_robot::node::run(&session, &keys, &mut controller, &stop, None))?)
+}
+
 pub fn demo(args: &DemoArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> {
     if args.headless && args.save.is_none() {
         anyhow::bail!("--headless needs --save FILE.rrd (there is no viewer to show it)");
@@ -281,20 +299,7 @@ pub fn demo(args: &DemoArgs, network: &NetworkArgs) -> anyhow::Result<ExitCode> 
     let until = deadline(args.duration)?;
 
     // Robot node.
-    let robot_session = open_session(NodeRole::Robot, &options)?;
-    let mut controller = trial.robot;
-    let (robot_keys, robot_stop) = (keys.clone(), stop.clone());
-    let robot = std::thread::Builder::new()
-        .name("robot".into())
-        .spawn(move || {
-            foothold_robot::node::run(
-                &robot_session,
-                &robot_keys,
-                &mut controller,
-                &robot_stop,
-                None,
-            )
-        })?;
+    let robot = spawn_robot_node(trial.robot, &keys, &options, &stop)?;
 
     // Viewer bridge.
     let viz_session = open_session(NodeRole::Viz, &options)?;

@@ -78,8 +78,8 @@ pub(crate) fn lump_fixed_joints(robot: &Robot) -> Robot {
     robot
 }
 
-/// A massless, collision-free root with a single fixed child is a floating-base placeholder:
-/// drop it so the child (the trunk) is the root with its own frame.
+/// A massless, collision-free root with a single fixed child is only an anchor for the
+/// floating base (URDFs often start with one, e.g. `base`): drop it so the child (the trunk) is the root with its own frame.
 fn drop_empty_welded_root(robot: &mut Robot) {
     loop {
         let is_child = |name: &str| robot.joints.iter().any(|j| j.child.link == name);
