@@ -36,12 +36,31 @@ fn main() {
     let shadow_mode = std::env::var("SHADOW").unwrap_or_default();
     let mut scenario = Scenario::builtin_or_load(name)
         .unwrap()
-        .with_friction(mu)
+        .with_friction(env_f64("SIM_MU").unwrap_or(mu))
         .unwrap();
     if let Some(seed) = env_f64("SEED") {
         scenario.seed = seed as u64;
     }
-    let mut sim = Simulation::new(&scenario, &SimConfig::default()).unwrap();
+    let mut sim_config = SimConfig::default();
+    if let Some(v) = env_f64("SUBSTEPS") {
+        sim_config.physics.solver_iterations = v as usize;
+    }
+    if let Some(v) = env_f64("CONTACT_HZ") {
+        sim_config.physics.contact_natural_frequency_hz = v;
+    }
+    if let Some(v) = env_f64("CONTACT_ZETA") {
+        sim_config.physics.contact_damping_ratio = v;
+    }
+    if let Some(v) = env_f64("FRICTION_BIAS") {
+        sim_config.physics.friction_in_bias_pass = v > 0.5;
+    }
+    if let Some(v) = env_f64("DT") {
+        sim_config.physics.dt_s = v;
+    }
+    if let Some(v) = env_f64("PGS") {
+        sim_config.physics.pgs_iterations = v as usize;
+    }
+    let mut sim = Simulation::new(&scenario, &sim_config).unwrap();
     let model = QuadrupedModel::canine().unwrap();
     let config = RobotConfig {
         mu,
@@ -53,6 +72,16 @@ fn main() {
         state_period_s: 0.002,
         ..RobotConfig::default()
     };
+    let mut config = config;
+    if let Some(kp) = env_f64("STANCE_KP") {
+        config.joint.stance.kp_nm_per_rad = [kp; 3];
+    }
+    if let Some(kd) = env_f64("STANCE_KD") {
+        config.joint.stance.kd_nms_per_rad = [kd; 3];
+    }
+    if let Some(v) = env_f64("HEIGHT") {
+        config.body_pose.nominal_height_m = v;
+    }
     let mut shadow_config = config.estimator;
     if let Some(v) = env_f64("ACC_NOISE") {
         shadow_config.acceleration_noise_mps2_per_sqrt_hz = v;
@@ -73,12 +102,15 @@ fn main() {
         y_m: scenario.goal.y_m,
         ..Default::default()
     };
-    println!("{:?}", robot.handle_goal(Ok(goal)).result);
+    if std::env::var("NOGOAL").is_err() {
+        println!("{:?}", robot.handle_goal(Ok(goal)).result);
+    }
     let mut planned = [true; 4];
     let mut last_t: Option<f64> = None;
     let mut max_shadow_err = 0.0f64;
     let mut max_robot_err = 0.0f64;
     let mut k = 0u64;
+    let mut slip_seen = [0.0f64; 4];
     let mut previous_feet = sim.ground_truth().foot_in_world_m;
     while sim.sim_time_s() < secs {
         // Shadow estimator on this tick's readings, with the planned contacts the controller
@@ -214,6 +246,60 @@ fn main() {
                 println!(" Fz={fz:?} Fest={fe:?}");
             }
         }
+        if std::env::var("FORCELOG").is_ok()
+            && sim.sim_time_s() >= from_s
+            && sim.sim_time_s() <= to_s
+        {
+            let t = sim.ground_truth();
+            print!("  F t={:.3}", sim.sim_time_s());
+            for leg in 0..4 {
+                let f = t.contact_force_in_world_n[leg];
+                let ft = f[0].hypot(f[1]);
+                let v = diff(&t.foot_in_world_m[leg], &previous_feet[leg]);
+                print!(
+                    " [{leg}: fz {:6.1} ft/fz {:5.2} fx {:6.1} dx {:+.2}mm]",
+                    f[2],
+                    if f[2] > 1.0 { ft / f[2] } else { 0.0 },
+                    f[0],
+                    v[0] * 1000.0
+                );
+            }
+            println!();
+            let pv = sim.debug_foot_point_velocity();
+            println!(
+                "    point v(mm/s) {:?}",
+                pv.iter()
+                    .map(|(v, c)| format!(
+                        "low({:+.0},{:+.0},{:+.0}) c({:+.0},{:+.0},{:+.0})",
+                        v[0] * 1e3,
+                        v[1] * 1e3,
+                        v[2] * 1e3,
+                        c[0] * 1e3,
+                        c[1] * 1e3,
+                        c[2] * 1e3
+                    ))
+                    .collect::<Vec<_>>()
+            );
+        }
+        if std::env::var("SLIPLOG").is_ok() {
+            let t = sim.ground_truth();
+            for leg in 0..4 {
+                if t.foot_slip_m[leg] > slip_seen[leg] + 0.005 {
+                    slip_seen[leg] = t.foot_slip_m[leg];
+                    println!(
+                        "  slip t={:.3} leg {leg} {:.3} m at ({:.3},{:.3},{:.3})",
+                        sim.sim_time_s(),
+                        t.foot_slip_m[leg],
+                        t.foot_in_world_m[leg][0],
+                        t.foot_in_world_m[leg][1],
+                        t.foot_in_world_m[leg][2]
+                    );
+                }
+                if t.foot_slip_m[leg] == 0.0 {
+                    slip_seen[leg] = 0.0;
+                }
+            }
+        }
         previous_feet = sim.ground_truth().foot_in_world_m;
         let _ = sim.step_with(&mut robot);
         for o in robot.drain_outbox() {
@@ -277,6 +363,24 @@ fn main() {
                     t.fallen,
                     t.distance_to_goal_m
                 );
+                if std::env::var("FEET").is_ok() {
+                    let f = t.foot_in_world_m;
+                    println!(
+                        "    feet LF({:.3},{:.3},{:.3}) RF({:.3},{:.3},{:.3}) LB({:.3},{:.3},{:.3}) RB({:.3},{:.3},{:.3})",
+                        f[0][0],
+                        f[0][1],
+                        f[0][2],
+                        f[1][0],
+                        f[1][1],
+                        f[1][2],
+                        f[2][0],
+                        f[2][1],
+                        f[2][2],
+                        f[3][0],
+                        f[3][1],
+                        f[3][2]
+                    );
+                }
             }
             if t.fallen {
                 println!("fallen");
@@ -285,8 +389,10 @@ fn main() {
         }
     }
     println!(
-        "max position error: controller {max_robot_err:.4} m, shadow {max_shadow_err:.4} m; goal {:.3} m",
-        sim.ground_truth().distance_to_goal_m
+        "max position error: controller {max_robot_err:.4} m, shadow {max_shadow_err:.4} m; goal {:.3} m; max slip {:.3} m; t {:.2} s",
+        sim.ground_truth().distance_to_goal_m,
+        sim.ground_truth().max_slip_m,
+        sim.sim_time_s()
     );
 }
 

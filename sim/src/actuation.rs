@@ -33,9 +33,12 @@
 //! averages the two). rapier has one coefficient (no static/kinetic split) and solves a Coulomb
 //! cone per contact point for multibodies: the tangential impulse is clamped to `mu` times the
 //! normal impulse, so a foot sticks while the required tangential force is inside the cone and
-//! slides along the cone's edge once it is not. Friction is solved in both the velocity and the
-//! position-correction passes (`friction_in_bias_pass`), which keeps loaded standing feet from
-//! creeping.
+//! slides along the cone's edge once it is not. Friction is solved in the velocity pass only
+//! (`friction_in_bias_pass` off): with it on, the position-correction pass dragged walking stance
+//! feet backwards by 4 cm per step at friction-to-load ratios of 0.1, at any `mu` (even 2.0),
+//! while their contact points had zero velocity; off, stance feet move only by rolling
+//! (about 1 cm per step, the ball's radius times the shank's rotation) and standing feet still
+//! hold on a 20 degree ramp at mu 0.8.
 
 use foothold_protocol::{JointCommand, JointTarget};
 use rapier3d::prelude::*;

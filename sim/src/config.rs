@@ -37,8 +37,9 @@ pub struct PhysicsConfig {
     pub contact_natural_frequency_hz: f64,
     /// Damping ratio of contacts against the terrain. Default 10 (rapier's).
     pub contact_damping_ratio: f64,
-    /// Solve friction in the position-correction pass too. Default true (without it, standing
-    /// feet driven by joint torques creep by millimetres).
+    /// Solve friction in the position-correction pass too. Default false: with it, walking
+    /// stance feet drift backwards by centimetres per step at any friction (see
+    /// [`crate::actuation`]).
     pub friction_in_bias_pass: bool,
     /// Gravity along -z, m/s^2. Default 9.81.
     pub gravity_mps2: f64,
@@ -52,7 +53,7 @@ impl Default for PhysicsConfig {
             pgs_iterations: 4,
             contact_natural_frequency_hz: 240.0,
             contact_damping_ratio: 10.0,
-            friction_in_bias_pass: true,
+            friction_in_bias_pass: false,
             gravity_mps2: 9.81,
         }
     }

@@ -520,6 +520,25 @@ impl Simulation {
             .collect()
     }
 
+    /// DEBUG: per foot, velocity of the foot's material point at the sphere's lowest point, and
+    /// the centre velocity.
+    pub fn debug_foot_point_velocity(&self) -> [([f64; 3], [f64; 3]); 4] {
+        std::array::from_fn(|l| {
+            let foot = &self.robot.feet[l];
+            let rb = &self.world.bodies[foot.body];
+            let col = &self.world.colliders[foot.collider];
+            let c = col.position().translation;
+            let r = col.shape().as_ball().map_or(0.02, |b| b.radius);
+            let low = Vector::new(c.x, c.y, c.z - r);
+            let v = rb.velocity_at_point(low);
+            let vc = rb.velocity_at_point(c);
+            (
+                [v.x as f64, v.y as f64, v.z as f64],
+                [vc.x as f64, vc.y as f64, vc.z as f64],
+            )
+        })
+    }
+
     /// The rapier world, read-only (for viewers and diagnostics).
     pub fn physics(&self) -> &PhysicsWorld {
         &self.world

@@ -30,7 +30,9 @@ pub struct JointGains {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointControlConfig {
     /// Gains of stance legs, where the feed-forward torque does most of the work. Default
-    /// kp `[40, 40, 40]` N m/rad, kd `[1, 1, 1]` N m s/rad.
+    /// kp `[40, 40, 40]` N m/rad, kd `[2, 2, 2]` N m s/rad (at kd 1 a standing robot rocks on
+    /// its diagonals in a limit cycle, feet lifting by 2-3 mm: the force-controlled stance has
+    /// no other damping of that mode).
     pub stance: JointGains,
     /// Gains of swing legs, tracking the swing trajectory. Default kp `[80, 80, 80]` N m/rad,
     /// kd `[2, 2, 2]` N m s/rad.
@@ -47,7 +49,7 @@ impl Default for JointControlConfig {
         JointControlConfig {
             stance: JointGains {
                 kp_nm_per_rad: [40.0; 3],
-                kd_nms_per_rad: [1.0; 3],
+                kd_nms_per_rad: [2.0; 3],
             },
             swing: JointGains {
                 kp_nm_per_rad: [80.0; 3],

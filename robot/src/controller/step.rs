@@ -94,6 +94,7 @@ impl RobotController {
             self.fallback = Fallback::Stand;
         }
 
+        self.roll_planted_feet(&body, &joints, dt_s);
         if let Some(cloud) = input.cloud {
             self.perceive(cloud, &world_from_body);
         }
@@ -112,6 +113,33 @@ impl RobotController {
             self.push_health();
         }
         Ok(command)
+    }
+
+    /// A planted ball foot rolls as its shank turns: its centre (the point stance control holds)
+    /// moves by `w_foot x (r n)`. Holding it fixed instead would have the stance PD push it
+    /// back along the ground.
+    fn roll_planted_feet(
+        &mut self,
+        body: &BodyEstimate,
+        joints: &super::inputs::LegJoints,
+        dt_s: f64,
+    ) {
+        let swing = self.plan.swing.as_ref().map(|(leg, _, _)| leg.index());
+        let body_from_world = body.world_from_body.rotation.inverse();
+        let w_body = body_from_world * body.angular_velocity_in_world;
+        let up_in_body = body_from_world * Vector3::z();
+        for (l, kinematics) in self.model.legs().iter().enumerate() {
+            if Some(l) == swing {
+                continue;
+            }
+            let v = kinematics.rolling_velocity_in_body(
+                &joints.q[l],
+                &joints.qd[l],
+                &w_body,
+                &up_in_body,
+            );
+            self.plan.feet_in_world[l] += body.world_from_body.rotation * v * dt_s;
+        }
     }
 
     fn body_estimate(

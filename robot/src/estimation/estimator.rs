@@ -272,6 +272,23 @@ impl StateEstimator {
             .copy_from(&(acceleration_in_world * (0.5 * dt_s * dt_s)));
         b.fixed_rows_mut::<3>(BODY_VELOCITY)
             .copy_from(&(acceleration_in_world * dt_s));
+        // A planted ball foot rolls: its centre (the foot point) moves by `w_foot x (r n)`.
+        let angular_velocity_in_body = input.angular_velocity_in_body_radps;
+        let up_in_body = rotation.transpose() * Vector3::z();
+        let mut rolling_in_world = [Vector3::zeros(); 4];
+        for (leg, kinematics) in self.legs.iter().enumerate() {
+            if matches!(phases[leg], LegPhase::Stance { .. }) {
+                rolling_in_world[leg] = rotation
+                    * kinematics.rolling_velocity_in_body(
+                        &input.q_rad[leg],
+                        &input.qd_radps[leg],
+                        &angular_velocity_in_body,
+                        &up_in_body,
+                    );
+                b.fixed_rows_mut::<3>(foot_position(leg))
+                    .copy_from(&(rolling_in_world[leg] * dt_s));
+            }
+        }
         let mut q_diagonal = StateVector::zeros();
         q_diagonal
             .fixed_rows_mut::<3>(BODY_POSITION)
@@ -299,7 +316,6 @@ impl StateEstimator {
         let mut z = MeasurementVector::zeros();
         let mut r_diagonal = MeasurementVector::repeat(1.0);
         let mut slipped = [false; 4];
-        let angular_velocity_in_body = input.angular_velocity_in_body_radps;
         for (leg, kinematics) in self.legs.iter().enumerate() {
             let (foot_in_body, jacobian) = kinematics.foot_and_jacobian(&input.q_rad[leg]);
 
@@ -317,7 +333,7 @@ impl StateEstimator {
             if settled[leg] {
                 let foot_velocity_in_body = jacobian * Vector3::from(input.qd_radps[leg])
                     + angular_velocity_in_body.cross(&foot_in_body);
-                let odometry = -(rotation * foot_velocity_in_body);
+                let odometry = rolling_in_world[leg] - rotation * foot_velocity_in_body;
                 // Slip test: the odometry of a foot that slides disagrees with the IMU-propagated
                 // velocity; beyond the gate the foot is no anchor this step.
                 let innovation = odometry - predicted.x.fixed_rows::<3>(BODY_VELOCITY);

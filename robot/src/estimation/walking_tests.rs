@@ -159,7 +159,11 @@ struct WalkReport {
 }
 
 fn walk(config: EstimatorConfig, seed: u64, terrain_heights_known: bool) -> WalkReport {
-    let model = QuadrupedModel::canine().expect("built-in URDF");
+    // Point feet: the synthetic feet are fixed points in stance (ball feet would roll, which
+    // the estimator models; the simulator tests cover that).
+    let model = QuadrupedModel::canine()
+        .expect("built-in URDF")
+        .with_point_feet();
     let trajectory = Trajectory::new(&model);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut gauss = |std: f64| Normal::new(0.0, std).expect("positive").sample(&mut rng);

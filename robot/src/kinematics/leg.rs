@@ -176,6 +176,28 @@ impl LegKinematics {
         (foot, jacobian)
     }
 
+    /// Velocity of the foot point (the centre of the foot sphere) in the body's axes, m/s, when
+    /// the sphere rolls without slipping on a surface of unit normal `normal_in_body` while the
+    /// body turns at `body_angular_velocity_radps` (body axes): `w_foot x (r n)`, with `w_foot`
+    /// the foot link's angular velocity, the body's plus `sum axis_i qd_i`. A planted ball foot
+    /// is not a fixed point: its centre rolls by `r` per radian the shank turns, about a
+    /// centimetre per step, which stance odometry must not mistake for body motion.
+    pub fn rolling_velocity_in_body(
+        &self,
+        q: &[f64; 3],
+        qd_radps: &[f64; 3],
+        body_angular_velocity_radps: &Vector3<f64>,
+        normal_in_body: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let frames = self.body_from_links(q);
+        let mut foot_angular_velocity = *body_angular_velocity_radps;
+        for (i, frame) in frames.iter().enumerate() {
+            foot_angular_velocity +=
+                frame.rotation * self.joints[i].axis.into_inner() * qd_radps[i];
+        }
+        foot_angular_velocity.cross(&(normal_in_body * self.foot_radius_m))
+    }
+
     /// Joint origins (hip, hip flexion, knee) in the body frame, m: for drawing the leg.
     pub fn joint_origins_in_body(&self, q: &[f64; 3]) -> [Vector3<f64>; 3] {
         self.body_from_links(q).map(|f| f.translation.vector)

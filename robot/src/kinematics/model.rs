@@ -132,6 +132,16 @@ impl QuadrupedModel {
         &self.body_link
     }
 
+    /// The same model with point feet (radius 0, so planted feet do not roll): for synthetic
+    /// trajectories whose feet are fixed points.
+    #[cfg(test)]
+    pub(crate) fn with_point_feet(mut self) -> Self {
+        for leg in &mut self.legs {
+            leg.foot_radius_m = 0.0;
+        }
+        self
+    }
+
     /// One leg.
     pub fn leg(&self, leg: Leg) -> &LegKinematics {
         &self.legs[leg.index()]

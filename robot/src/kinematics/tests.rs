@@ -250,6 +250,30 @@ fn check_round_trip(model: &QuadrupedModel, leg: Leg, unit: [f64; 3], walking: b
     true
 }
 
+/// A rolling ball foot's centre moves at `w_foot x (r n)`; `w_foot` here comes from central
+/// differences of the foot link's orientation (body turning at `w`, joints at `qd`).
+fn check_rolling(model: &QuadrupedModel, leg: Leg, unit: [f64; 3], rate: [f64; 3]) {
+    let l = model.leg(leg);
+    let q = random_q(l, unit);
+    let qd = rate.map(|r| 4.0 * r - 2.0);
+    let w_body = Vector3::new(0.3, -0.5, 0.2);
+    let normal = Vector3::new(0.1, -0.2, 1.0).normalize();
+    let foot_rotation = |t: f64| {
+        let q_t = [0, 1, 2].map(|i| q[i] + qd[i] * t);
+        nalgebra::UnitQuaternion::from_scaled_axis(w_body * t) * l.body_from_links(&q_t)[2].rotation
+    };
+    let h = 1e-6;
+    let in_link = (foot_rotation(-h).inverse() * foot_rotation(h)).scaled_axis() / (2.0 * h);
+    let w_foot = foot_rotation(0.0) * in_link;
+    let expected = w_foot.cross(&(normal * l.foot_radius_m()));
+    let got = l.rolling_velocity_in_body(&q, &qd, &w_body, &normal);
+    assert!(l.foot_radius_m() > 0.0);
+    assert!(
+        (got - expected).norm() < 1e-7,
+        "{leg} q {q:?}: {got:?} vs {expected:?}"
+    );
+}
+
 fn leg_strategy() -> impl Strategy<Value = Leg> {
     (0usize..4).prop_map(|i| Leg::ALL[i])
 }
@@ -267,6 +291,14 @@ proptest! {
         leg in leg_strategy(), a in 0.0..1.0f64, b in 0.0..1.0f64, c in 0.0..1.0f64
     ) {
         check_jacobian(a1(), leg, [a, b, c]);
+    }
+
+    #[test]
+    fn canine_rolling_foot_velocity_matches_differences_of_the_foot_orientation(
+        leg in leg_strategy(), a in 0.0..1.0f64, b in 0.0..1.0f64, c in 0.0..1.0f64,
+        d in 0.0..1.0f64, e in 0.0..1.0f64, f in 0.0..1.0f64
+    ) {
+        check_rolling(canine(), leg, [a, b, c], [d, e, f]);
     }
 
     #[test]
