@@ -388,6 +388,60 @@ fn main() {
             }
         }
     }
+    if std::env::var("MAP").is_ok() {
+        // Rows along x (far side first), columns along y (left first): '.' no data, 'o' valid
+        // but no plane, 'e' plane edge, 's' safe within 4.5 cm of an edge, '#' safe.
+        let out = robot.terrain();
+        let g = &out.geometry;
+        for row in (0..g.rows).rev() {
+            let line: String = (0..g.cols)
+                .rev()
+                .map(|col| {
+                    let i = g.index(row, col);
+                    if !out.valid[i] {
+                        '.'
+                    } else if out.safe[i] && out.distance_to_edge_m[i] >= 0.045 {
+                        '#'
+                    } else if out.safe[i] {
+                        's'
+                    } else if out.edge[i] {
+                        'e'
+                    } else {
+                        'o'
+                    }
+                })
+                .collect();
+            let [cx, cy] = g.cell_centre_m(row, 0);
+            let [wx, _] = out.world_from_grid.world_from_grid_xy([cx, cy]);
+            println!("  {wx:6.3} {line}");
+            if std::env::var("MAPZ").is_ok() {
+                let z: Vec<String> = (0..g.cols)
+                    .rev()
+                    .map(|col| {
+                        let i = g.index(row, col);
+                        if out.valid[i] {
+                            format!("{:+.0}", out.heights_m[i] * 100.0)
+                        } else {
+                            " .".into()
+                        }
+                    })
+                    .collect();
+                let tilt: Vec<String> = (0..g.cols)
+                    .rev()
+                    .map(|col| {
+                        let i = g.index(row, col);
+                        if out.has_normal[i] {
+                            format!("{:.0}", f64::from(out.normals[i][2]).acos().to_degrees())
+                        } else {
+                            ".".into()
+                        }
+                    })
+                    .collect();
+                println!("         z {}", z.join(" "));
+                println!("      tilt {}", tilt.join(" "));
+            }
+        }
+    }
     println!(
         "max position error: controller {max_robot_err:.4} m, shadow {max_shadow_err:.4} m; goal {:.3} m; max slip {:.3} m; t {:.2} s",
         sim.ground_truth().distance_to_goal_m,

@@ -74,6 +74,7 @@ pub fn run(keyframes: usize) -> Result<PlanningBenchReport, PlanningBenchError> 
                 heading_to_goal_rad: 0.0,
                 hip_base_m: 0.44,
                 mu: 0.4,
+                lead_m: 0.07,
             },
         );
         let nominal =

@@ -31,7 +31,10 @@ pub enum StateSourceKind {
 /// Everything the robot stack is configured by.
 #[derive(Clone, Debug)]
 pub struct RobotConfig {
-    /// Terrain perception. Default [`PerceptionConfig::default`] (shoulders set from the URDF).
+    /// Terrain perception. Default [`PerceptionConfig::default`] (the paper's 3 cm cells,
+    /// shoulders set from the URDF) on a 1.5 m x 1.5 m map: the paper's 1.0 m map ends 0.5 m
+    /// ahead of the body, where a front foot's widened search region (0.34 m nominal reach
+    /// plus 0.225 m) does not fit, and stepping stones 0.35 m apart half fall off it.
     pub perception: PerceptionConfig,
     /// Footstep planner. Default [`FootstepConfig::default`].
     pub footstep: FootstepConfig,
@@ -76,7 +79,11 @@ pub struct RobotConfig {
 impl Default for RobotConfig {
     fn default() -> Self {
         RobotConfig {
-            perception: PerceptionConfig::default(),
+            perception: PerceptionConfig {
+                length_x_m: 1.5,
+                length_y_m: 1.5,
+                ..PerceptionConfig::default()
+            },
             footstep: FootstepConfig::default(),
             body_pose: BodyPoseConfig::default(),
             gait: CrawlTiming::default(),

@@ -186,6 +186,11 @@ impl RobotController {
         self.last_body.as_ref()
     }
 
+    /// The latest terrain perception output (height map, planes, safe cells, stairs).
+    pub fn terrain(&self) -> &crate::perception::TerrainOutput {
+        self.perception.output()
+    }
+
     /// Queues a message; beyond [`OUTBOX_CAPACITY`] undrained ones the oldest is dropped.
     fn publish(&mut self, message: Outgoing) {
         if self.outbox.len() >= OUTBOX_CAPACITY {

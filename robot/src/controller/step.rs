@@ -356,6 +356,8 @@ impl RobotController {
                 heading_to_goal_rad: heading,
                 hip_base_m,
                 mu: self.config.mu,
+                // In a steady crawl the feet's centre advances a quarter stride per step.
+                lead_m: (0.25 * self.config.stride_m).min(distance),
             },
         );
         // The swing foot's nominal foothold: the leg's stance offset (its nominal foot under

@@ -103,6 +103,11 @@ pub struct PerceptionConfig {
     /// same world position), so ground seen earlier, e.g. under the rear legs, stays known.
     /// Default true.
     pub remember_unseen_cells: bool,
+    /// The map's axes follow the body's yaw only once it has turned this far from them, rad;
+    /// between such turns the grid moves by whole cells (its origin snapped to the lattice of
+    /// its heading), so memory carries cells over exactly instead of resampling them every
+    /// update. Default 0.1 (6 degrees).
+    pub map_yaw_step_rad: f64,
     /// Stair state machine thresholds. Default [`StairStateMachineConfig::default`].
     pub stair_state_machine: StairStateMachineConfig,
 }
@@ -133,6 +138,7 @@ impl Default for PerceptionConfig {
             shoulders_in_body_m: [[0.2, 0.1], [0.2, -0.1], [-0.2, 0.1], [-0.2, -0.1]],
             candidate_radius_m: 0.10,
             remember_unseen_cells: true,
+            map_yaw_step_rad: 0.1,
             stair_state_machine: StairStateMachineConfig::default(),
         }
     }
@@ -221,6 +227,9 @@ impl PerceptionConfig {
         }
         if !positive(self.candidate_radius_m) {
             return fail("candidate_radius_m", "must be finite and > 0");
+        }
+        if !(self.map_yaw_step_rad.is_finite() && self.map_yaw_step_rad >= 0.0) {
+            return fail("map_yaw_step_rad", "must be finite and >= 0");
         }
         self.stair_state_machine
             .check()

@@ -185,6 +185,8 @@ pub struct TerrainPerception {
     output: TerrainOutput,
     /// Updates run so far (map memory starts from the second).
     updates: u64,
+    /// Heading of the map's axes, rad (see [`PerceptionConfig::map_yaw_step_rad`]).
+    map_yaw_rad: Option<f64>,
 }
 
 impl TerrainPerception {
@@ -205,7 +207,31 @@ impl TerrainPerception {
             output: TerrainOutput::new(geometry, config.min_region_cells),
             config,
             updates: 0,
+            map_yaw_rad: None,
         })
+    }
+
+    /// The grid pose for a body pose: the map heading (kept until the body has turned more than
+    /// `map_yaw_step_rad` from it), the body's x, y rounded to the lattice of whole cells along
+    /// that heading. Successive grids then share cell centres and memory moves cells exactly.
+    fn grid_pose_for(&mut self, world_from_body: &Isometry3<f64>) -> GridPose {
+        let body = GridPose::from_world_from_body(world_from_body);
+        let yaw_rad = match self.map_yaw_rad {
+            Some(yaw) if wrap_angle(body.yaw_rad - yaw).abs() <= self.config.map_yaw_step_rad => {
+                yaw
+            }
+            _ => body.yaw_rad,
+        };
+        self.map_yaw_rad = Some(yaw_rad);
+        let (sin, cos) = yaw_rad.sin_cos();
+        let res = self.geometry.resolution_m;
+        let along = ((cos * body.x_m + sin * body.y_m) / res).round() * res;
+        let across = ((-sin * body.x_m + cos * body.y_m) / res).round() * res;
+        GridPose {
+            x_m: cos * along - sin * across,
+            y_m: sin * along + cos * across,
+            yaw_rad,
+        }
     }
 
     /// The settings in use.
@@ -254,12 +280,12 @@ impl TerrainPerception {
                 max_points: self.config.max_points,
             });
         }
+        let start = Instant::now();
+        let grid_pose = self.grid_pose_for(world_from_body);
         let c = &self.config;
         let g = &self.geometry;
         let out = &mut self.output;
-        let start = Instant::now();
 
-        let grid_pose = GridPose::from_world_from_body(world_from_body);
         let grid_from_sensor = grid_pose.isometry().inverse() * world_from_body * body_from_sensor;
         let previous_grid_pose = out.world_from_grid;
         out.world_from_grid = grid_pose;
@@ -397,4 +423,9 @@ impl TerrainPerception {
         };
         Ok(&self.output)
     }
+}
+
+/// `a` wrapped into `[-pi, pi)`, rad.
+fn wrap_angle(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }

@@ -273,7 +273,12 @@ fn ramp_seen_by_a_yawed_robot_has_its_normal_rotated_into_the_grid_frame() {
         .update(&points, &example_body_from_sensor(), &pose)
         .unwrap();
     assert!((out.world_from_grid.yaw_rad - yaw).abs() < 1e-9);
-    assert!((out.world_from_grid.x_m - 1.0).abs() < 1e-9);
+    // The origin is the body's x, y rounded to whole cells along the grid axes.
+    let offset = (out.world_from_grid.x_m - 1.0).hypot(out.world_from_grid.y_m - 0.5);
+    assert!(
+        offset <= 0.03 / 2f64.sqrt() + 1e-9,
+        "origin {offset} m off the body"
+    );
     assert_eq!(out.regions.len(), 1);
     let s = 15.0f64.to_radians().sin();
     let expected = [-s * yaw.cos(), s * yaw.sin(), 15.0f64.to_radians().cos()];
@@ -605,8 +610,10 @@ fn body_pitch_and_roll_do_not_tilt_the_gravity_aligned_map() {
 #[test]
 fn moving_robot_and_stairs_together_gives_the_same_map() {
     let here = observe(&Terrain::stairs_ii(0.03), &dense());
-    let terrain = Terrain::stairs_ii(5.03);
-    let pose = body_pose_over(&terrain, [5.0, -4.0], BODY_HEIGHT_M, 0.0, 0.0);
+    // A body position on the 3 cm lattice: the grid origin is the body's position rounded to
+    // whole cells.
+    let terrain = Terrain::stairs_ii(5.04);
+    let pose = body_pose_over(&terrain, [5.01, -3.99], BODY_HEIGHT_M, 0.0, 0.0);
     let mut points = Vec::new();
     generate_cloud(
         &terrain,

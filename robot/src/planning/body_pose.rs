@@ -5,8 +5,9 @@
 //! - **Pitch**: on stairs, the stair angle `atan(riser / tread)`; at the start and end of the
 //!   stairs, the slope of the line through the mean front and mean rear foot; on the ground, 0.
 //!   (z up, x forward: climbing means nose up, a negative pitch about +y.)
-//! - **CoM**: the centre of the four feet, shifted along the heading by
-//!   `lambda_phase * hip_base_m` (the front-rear hip distance), uphill on stairs, then
+//! - **CoM**: the centre of the four feet, shifted along the heading by the walking lead
+//!   (`lead_m`, a quarter stride) and by `lambda_phase * hip_base_m` (the front-rear hip
+//!   distance), uphill on stairs, then
 //!   friction-scaled: the motion from the current CoM to that target is multiplied by
 //!   `1 - lambda_frict * (1 - min(mu / mu_ref, 1))` so that on slippery ground the body moves
 //!   less and the contact forces stay closer to vertical. Then it is moved (towards the
@@ -80,6 +81,10 @@ pub struct BodyPoseQuery {
     pub hip_base_m: f64,
     /// Ground friction coefficient.
     pub mu: f64,
+    /// How far the CoM target leads the centre of the feet along the heading, m (a quarter
+    /// stride while walking, 0 when standing). Without a lead the body waits over its feet,
+    /// and a front foot whose next stone lies beyond reach from there steps in place forever.
+    pub lead_m: f64,
 }
 
 /// The planned body pose.
@@ -198,7 +203,12 @@ pub fn plan_body_pose(config: &BodyPoseConfig, query: &BodyPoseQuery) -> BodyPos
     let uphill = if pitch <= 0.0 { 1.0 } else { -1.0 };
     let f = &query.feet_in_world;
     let stance_centre = ((f[0] + f[1] + f[2] + f[3]) / 4.0).xy();
-    let mut target = stance_centre + heading * (uphill * lambda * query.hip_base_m);
+    let lead_m = if query.lead_m.is_finite() {
+        query.lead_m
+    } else {
+        0.0
+    };
+    let mut target = stance_centre + heading * (uphill * lambda * query.hip_base_m + lead_m);
     if config.friction_aware {
         let t = if query.mu.is_finite() && config.mu_ref > 0.0 {
             (query.mu / config.mu_ref).clamp(0.0, 1.0)
@@ -248,6 +258,7 @@ mod tests {
             heading_to_goal_rad: 0.0,
             hip_base_m: 0.44,
             mu,
+            lead_m: 0.0,
         }
     }
 

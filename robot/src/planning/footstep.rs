@@ -12,10 +12,14 @@
 //!   within `comfortable_extension` of the leg's reach, falling linearly to 0 at full reach
 //!   (no candidate beyond it); the winner is then checked by inverse kinematics.
 //! - `c_dist`: `1 - d / r` with `d` the distance to the nominal foothold and `r` the radius.
-//! - `c_edge`: `min(distance_to_edge / edge_distance_ref_m, 1)` from the eroded map.
+//! - `c_edge`: `min(distance_to_edge / edge_distance_ref_m, 1)` from the eroded map; cells
+//!   nearer an edge than `min_edge_distance_m` are not candidates at all.
 //!
 //! The `baseline` planner is the same with friction left out: a fixed radius and `c_frict = 1`
 //! wherever the slope is standable.
+//!
+//! A region with no safe, reachable cell is widened (by 1.5x, twice, by default) before the leg
+//! is refused: over stepping stones the nominal foothold often lies above a gap.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
@@ -47,6 +51,19 @@ pub struct FootstepConfig {
     pub comfortable_extension: f64,
     /// Include friction (the method) or leave it out (the baseline). Default true.
     pub friction_aware: bool,
+    /// Smallest distance of a chosen cell from the nearest unsafe cell, m. Default 0.045: the
+    /// first safe ring (0.03-0.042 m from the edge ring on 3 cm cells) is never stepped on. The
+    /// eroded border alone can leave a safe cell centre under 2 cm from a stone's real edge (a
+    /// border cell half over the gap keeps the stone's height), less than the foot's radius
+    /// plus its landing error.
+    pub min_edge_distance_m: f64,
+    /// When the search region holds no usable cell (the nominal foothold lies over a gap
+    /// between stepping stones, say), it is widened by [`Self::widen_factor`] up to this many
+    /// times before the leg is refused. Default 2.
+    pub widen_steps: usize,
+    /// Growth of the search radius per widening. Default 1.5 (so 0.10 m becomes 0.15, then
+    /// 0.225 m at most; the kinematic term still bounds what is reachable).
+    pub widen_factor: f64,
 }
 
 impl Default for FootstepConfig {
@@ -63,6 +80,9 @@ impl Default for FootstepConfig {
             max_slope_rad: 0.35,
             comfortable_extension: 0.85,
             friction_aware: true,
+            min_edge_distance_m: 0.045,
+            widen_steps: 2,
+            widen_factor: 1.5,
         }
     }
 }
@@ -121,16 +141,43 @@ pub struct FootstepQuery<'a> {
 }
 
 /// Picks the best foothold for `query`; every scored candidate is written to `candidates`
-/// (cleared first; reuse the vector across calls).
+/// (cleared first; reuse the vector across calls). The search region starts at
+/// [`FootstepConfig::search_radius_m`] and widens (see [`FootstepConfig::widen_steps`]) while
+/// it holds no safe, reachable cell; the error is that of the widest region.
 pub fn plan_foothold(
     config: &FootstepConfig,
     query: &FootstepQuery<'_>,
     candidates: &mut Vec<Candidate>,
 ) -> Result<Candidate, NoFoothold> {
+    let mut radius = config.search_radius_m(query.mu);
+    let growth = if config.widen_factor.is_finite() {
+        config.widen_factor.max(1.0)
+    } else {
+        1.0
+    };
+    let mut result = plan_foothold_within(config, query, radius, candidates);
+    for _ in 0..config.widen_steps {
+        match result {
+            Err(NoFoothold::NoSafeCell | NoFoothold::Unreachable) => {
+                radius *= growth;
+                result = plan_foothold_within(config, query, radius, candidates);
+            }
+            _ => break,
+        }
+    }
+    result
+}
+
+/// [`plan_foothold`] within one search radius, m.
+fn plan_foothold_within(
+    config: &FootstepConfig,
+    query: &FootstepQuery<'_>,
+    radius: f64,
+    candidates: &mut Vec<Candidate>,
+) -> Result<Candidate, NoFoothold> {
     candidates.clear();
     let terrain = query.terrain;
     let g = &terrain.geometry;
-    let radius = config.search_radius_m(query.mu);
     let [nx, ny] = terrain
         .world_from_grid
         .grid_from_world_xy(query.nominal_xy_in_world);
@@ -158,7 +205,11 @@ pub fn plan_foothold(
             let [x, y] = g.cell_centre_m(row, col);
             let d = (x - nx).hypot(y - ny);
             let i = g.index(row, col);
-            if d > radius || !terrain.safe[i] || !terrain.valid[i] {
+            if d > radius
+                || !terrain.safe[i]
+                || !terrain.valid[i]
+                || f64::from(terrain.distance_to_edge_m[i]) < config.min_edge_distance_m
+            {
                 continue;
             }
             let [_, _, nz] = terrain.normals[i];
