@@ -86,6 +86,7 @@ pub fn run(keyframes: usize) -> Result<PlanningBenchReport, PlanningBenchError> 
                 leg: model.leg(leg),
                 world_from_body: &body.world_from_body,
                 nominal_xy_in_world: [nominal.x, nominal.y],
+                lift_off_z_m: feet[leg.index()].z,
                 mu: 0.4,
             },
             &mut candidates,

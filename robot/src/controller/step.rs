@@ -380,6 +380,8 @@ impl RobotController {
                 leg: self.model.leg(leg),
                 world_from_body: &body.world_from_body,
                 nominal_xy_in_world: [nominal.x, nominal.y],
+                // Planted feet are sphere centres; the ground is a radius below.
+                lift_off_z_m: self.plan.feet_in_world[leg.index()].z - kin.foot_radius_m(),
                 mu: self.config.mu,
             },
             &mut self.candidates,

@@ -51,12 +51,14 @@ pub struct FootstepConfig {
     pub comfortable_extension: f64,
     /// Include friction (the method) or leave it out (the baseline). Default true.
     pub friction_aware: bool,
-    /// Smallest distance of a chosen cell from the nearest unsafe cell, m. Default 0.045: the
-    /// first safe ring (0.03-0.042 m from the edge ring on 3 cm cells) is never stepped on. The
-    /// eroded border alone can leave a safe cell centre under 2 cm from a stone's real edge (a
-    /// border cell half over the gap keeps the stone's height), less than the foot's radius
-    /// plus its landing error.
+    /// Smallest distance of a chosen cell from the nearest unsafe cell, m. Default 0: on 3 cm
+    /// cells the border cells whose normals straddle the drop and the eroded ring already keep
+    /// safe cell centres about 7 cm from a real edge (more than the foot's 2 cm radius plus its
+    /// landing error); raise it for finer grids or bigger feet.
     pub min_edge_distance_m: f64,
+    /// Largest height change of one step (candidate cell against the foot's current height),
+    /// m. Default 0.2: one riser of the paper's stairs (0.135 m, 0.15 m) but never two at once.
+    pub max_step_height_m: f64,
     /// When the search region holds no usable cell (the nominal foothold lies over a gap
     /// between stepping stones, say), it is widened by [`Self::widen_factor`] up to this many
     /// times before the leg is refused. Default 2.
@@ -80,7 +82,8 @@ impl Default for FootstepConfig {
             max_slope_rad: 0.35,
             comfortable_extension: 0.85,
             friction_aware: true,
-            min_edge_distance_m: 0.045,
+            min_edge_distance_m: 0.0,
+            max_step_height_m: 0.2,
             widen_steps: 2,
             widen_factor: 1.5,
         }
@@ -136,6 +139,8 @@ pub struct FootstepQuery<'a> {
     pub world_from_body: &'a Isometry3<f64>,
     /// The nominal foothold's x, y, world frame, m.
     pub nominal_xy_in_world: [f64; 2],
+    /// Height of the ground under the foot now (where it lifts off), world z, m.
+    pub lift_off_z_m: f64,
     /// Ground friction coefficient.
     pub mu: f64,
 }
@@ -227,8 +232,12 @@ fn plan_foothold_within(
                 1.0
             };
             any_safe = true;
+            let height_m = f64::from(terrain.heights_m[i]);
+            if (height_m - query.lift_off_z_m).abs() > config.max_step_height_m {
+                continue;
+            }
             let [wx, wy] = terrain.world_from_grid.world_from_grid_xy([x, y]);
-            let position_in_world = Vector3::new(wx, wy, f64::from(terrain.heights_m[i]));
+            let position_in_world = Vector3::new(wx, wy, height_m);
             let foot_in_body = body_from_world * Point3::from(position_in_world);
             let extension = (foot_in_body.coords - hip).norm() / reach;
             if !extension.is_finite() || extension >= 1.0 {
@@ -331,11 +340,19 @@ mod tests {
                     Translation3::new(nominal[0] - 0.22, 0.0, 0.35),
                     nalgebra::UnitQuaternion::identity(),
                 );
+                // The foot lifts off the tread under its nominal foothold (or the ground).
+                let [gx, gy] = terrain.world_from_grid.grid_from_world_xy(nominal);
+                let lift_off_z_m = g
+                    .cell_at(gx, gy)
+                    .map(|(r, c)| g.index(r, c))
+                    .filter(|&i| terrain.valid[i])
+                    .map_or(0.0, |i| f64::from(terrain.heights_m[i]));
                 let query = FootstepQuery {
                     terrain,
                     leg,
                     world_from_body: &body,
                     nominal_xy_in_world: nominal,
+                    lift_off_z_m,
                     mu: 0.8,
                 };
                 if let Ok(foothold) =
