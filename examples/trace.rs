@@ -79,6 +79,12 @@ fn main() {
     if let Some(kd) = env_f64("STANCE_KD") {
         config.joint.stance.kd_nms_per_rad = [kd; 3];
     }
+    if let Some(v) = env_f64("CREEP_V") {
+        config.estimator.creep_speed_mps = v;
+    }
+    if let Some(v) = env_f64("CREEP_TAU") {
+        config.estimator.creep_filter_s = v;
+    }
     if let Some(v) = env_f64("HEIGHT") {
         config.body_pose.nominal_height_m = v;
     }

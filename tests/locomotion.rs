@@ -35,10 +35,7 @@ fn walk(scenario: &str, mu: f64, seed: u64) -> Walk {
         y_m: scenario.goal.y_m,
         yaw_rad: None,
     }));
-    assert!(
-        !matches!(ack.result, Some(Err(_))),
-        "goal refused: {ack:?}"
-    );
+    assert!(!matches!(ack.result, Some(Err(_))), "goal refused: {ack:?}");
     let result = run_trial(&mut sim, &mut robot);
     Walk { sim, robot, result }
 }
@@ -74,7 +71,9 @@ fn on_flat_ground_it_walks_three_metres_at_8_cm_s_stops_within_5_cm_and_knows_wh
     assert!(r.max_slip_m < 0.025, "{r:?}");
     // Then it stands: 3 s more, and the trunk stays within 5 cm of the goal, at rest.
     for _ in 0..1500 {
-        walk.sim.step_with(&mut walk.robot).expect("command accepted");
+        walk.sim
+            .step_with(&mut walk.robot)
+            .expect("command accepted");
     }
     let truth = walk.sim.ground_truth();
     assert!(!truth.fallen);

@@ -30,9 +30,10 @@ pub struct JointGains {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointControlConfig {
     /// Gains of stance legs, where the feed-forward torque does most of the work. Default
-    /// kp `[40, 40, 40]` N m/rad, kd `[2, 2, 2]` N m s/rad (at kd 1 a standing robot rocks on
-    /// its diagonals in a limit cycle, feet lifting by 2-3 mm: the force-controlled stance has
-    /// no other damping of that mode).
+    /// kp `[40, 40, 40]` N m/rad, kd `[4, 4, 4]` N m s/rad. The force-controlled stance has no
+    /// other damping of the diagonal rocking mode: at kd 1 a standing robot rocked on its
+    /// diagonals, feet lifting 2-3 mm; at kd 2 the lightly loaded front feet on Stairs II
+    /// chattered (0 to 120 N every few ms, friction saturated) and slid off the nosings.
     pub stance: JointGains,
     /// Gains of swing legs, tracking the swing trajectory. Default kp `[80, 80, 80]` N m/rad,
     /// kd `[2, 2, 2]` N m s/rad.
@@ -49,7 +50,7 @@ impl Default for JointControlConfig {
         JointControlConfig {
             stance: JointGains {
                 kp_nm_per_rad: [40.0; 3],
-                kd_nms_per_rad: [2.0; 3],
+                kd_nms_per_rad: [4.0; 3],
             },
             swing: JointGains {
                 kp_nm_per_rad: [80.0; 3],

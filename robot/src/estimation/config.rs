@@ -55,6 +55,15 @@ pub struct EstimatorConfig {
     /// settles on the kinematics and its velocity is not trusted). The touchdown step itself is
     /// always treated so. Default 0.02 (ten steps at 500 Hz).
     pub touchdown_settle_s: f64,
+    /// A settled stance foot whose leg odometry, low-passed, disagrees with the mean of the
+    /// other settled feet by more than this horizontally is creeping: it anchors nothing and
+    /// re-anchors where it is, m/s. Default 0.025. The chi-square gate on single samples only
+    /// catches fast slips (its threshold is about 0.2 m/s at the odometry noise); a foot
+    /// creeping back at 3-5 cm/s on a stair tread passes it and drags the estimate along
+    /// (measured: 24 cm over Stairs II at mu 0.4). 0 turns the test off.
+    pub creep_speed_mps: f64,
+    /// Time constant of the low-pass on that disagreement, s. Default 0.05.
+    pub creep_filter_s: f64,
     /// Initial standard deviation of the body position, m. Default 0.01.
     pub initial_position_std_m: f64,
     /// Initial standard deviation of the body velocity, m/s. Default 0.05.
@@ -83,6 +92,8 @@ impl Default for EstimatorConfig {
             foot_height_noise_m: 0.002,
             hold_touchdown_height: true,
             touchdown_settle_s: 0.02,
+            creep_speed_mps: 0.025,
+            creep_filter_s: 0.05,
             initial_position_std_m: 0.01,
             initial_velocity_std_mps: 0.05,
             initial_foot_std_m: 0.01,
@@ -160,6 +171,7 @@ impl EstimatorConfig {
                 self.initial_accel_bias_std_mps2,
             ),
             ("max_dt_s", self.max_dt_s),
+            ("creep_filter_s", self.creep_filter_s),
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
@@ -183,6 +195,7 @@ impl EstimatorConfig {
                 self.accel_bias_random_walk_mps2_per_sqrt_s,
             ),
             ("touchdown_settle_s", self.touchdown_settle_s),
+            ("creep_speed_mps", self.creep_speed_mps),
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {

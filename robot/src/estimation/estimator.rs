@@ -39,7 +39,8 @@ enum LegPhase {
 /// `b` a slow random walk. The bias is observable through leg odometry and the anchored feet:
 /// a bias the filter has not removed makes the IMU-propagated velocity drift away from them.
 /// Measurements per leg: `p_foot - p_body = R foot_in_body(q)` always; for settled stance feet
-/// `v_body = -R (J qd + w x foot_in_body(q))` (the foot does not move) and `p_foot_z` = the
+/// `v_body = v_roll - R (J qd + w x foot_in_body(q))` (the foot does not slide; its centre rolls
+/// at `v_roll`, see [`LegKinematics::rolling_velocity_in_body`]) and `p_foot_z` = the
 /// terrain height given, or the height held since touchdown. Measurements that do not apply
 /// have zero rows (no information), so the update is one fixed 28-row correction.
 ///
@@ -52,6 +53,9 @@ pub struct StateEstimator {
     contact: ContactEstimator,
     filter: Gaussian,
     phases: [LegPhase; 4],
+    /// Per leg, the low-passed disagreement of its odometry with the other settled feet's,
+    /// world frame, m/s (zero off the ground).
+    creep_mps: [Vector3<f64>; 4],
     state: BodyState,
     is_reset: bool,
     rejected_steps: u64,
@@ -73,6 +77,7 @@ impl StateEstimator {
                 p: StateMatrix::identity(),
             },
             phases: [LegPhase::Swing; 4],
+            creep_mps: [Vector3::zeros(); 4],
             state: BodyState::default(),
             is_reset: false,
             rejected_steps: 0,
@@ -143,6 +148,7 @@ impl StateEstimator {
             };
         }
         self.filter = Gaussian { x, p };
+        self.creep_mps = [Vector3::zeros(); 4];
         self.state = BodyState {
             world_from_body,
             linear_velocity_in_world_mps: Vector3::zeros(),
@@ -311,13 +317,48 @@ impl StateEstimator {
         }
         let predicted = self.filter.predicted(&a, &b, &q_diagonal);
 
+        // Leg odometry of the settled feet, and the creep test: each against the mean of the
+        // others, low-passed.
+        let mut odometry_in_world: [Option<Vector3<f64>>; 4] = [None; 4];
+        for (leg, kinematics) in self.legs.iter().enumerate() {
+            if settled[leg] {
+                let (foot_in_body, jacobian) = kinematics.foot_and_jacobian(&input.q_rad[leg]);
+                let foot_velocity_in_body = jacobian * Vector3::from(input.qd_radps[leg])
+                    + angular_velocity_in_body.cross(&foot_in_body);
+                odometry_in_world[leg] =
+                    Some(rolling_in_world[leg] - rotation * foot_velocity_in_body);
+            }
+        }
+        let mut creeping = [false; 4];
+        let blend = (dt_s / c.creep_filter_s).min(1.0);
+        for leg in 0..4 {
+            let Some(own) = odometry_in_world[leg] else {
+                if !matches!(phases[leg], LegPhase::Stance { .. }) {
+                    self.creep_mps[leg] = Vector3::zeros();
+                }
+                continue;
+            };
+            let others: Vec3Sum = odometry_in_world
+                .iter()
+                .enumerate()
+                .filter(|(other, _)| *other != leg)
+                .filter_map(|(_, v)| *v)
+                .fold(Vec3Sum::default(), Vec3Sum::add);
+            if others.count >= 2 {
+                let residual = own - others.sum / f64::from(others.count);
+                self.creep_mps[leg] += (residual - self.creep_mps[leg]) * blend;
+            }
+            creeping[leg] =
+                c.creep_speed_mps > 0.0 && self.creep_mps[leg].xy().norm() > c.creep_speed_mps;
+        }
+
         // Measurements.
         let mut h = MeasurementMatrix::zeros();
         let mut z = MeasurementVector::zeros();
         let mut r_diagonal = MeasurementVector::repeat(1.0);
         let mut slipped = [false; 4];
         for (leg, kinematics) in self.legs.iter().enumerate() {
-            let (foot_in_body, jacobian) = kinematics.foot_and_jacobian(&input.q_rad[leg]);
+            let foot_in_body = kinematics.foot_in_body(&input.q_rad[leg]);
 
             let row = relative_position_row(leg);
             h.fixed_view_mut::<3, 3>(row, BODY_POSITION)
@@ -330,10 +371,11 @@ impl StateEstimator {
                 .fixed_rows_mut::<3>(row)
                 .fill(c.foot_position_noise_m.powi(2));
 
-            if settled[leg] {
-                let foot_velocity_in_body = jacobian * Vector3::from(input.qd_radps[leg])
-                    + angular_velocity_in_body.cross(&foot_in_body);
-                let odometry = rolling_in_world[leg] - rotation * foot_velocity_in_body;
+            if let Some(odometry) = odometry_in_world[leg] {
+                if creeping[leg] {
+                    slipped[leg] = true;
+                    continue;
+                }
                 // Slip test: the odometry of a foot that slides disagrees with the IMU-propagated
                 // velocity; beyond the gate the foot is no anchor this step.
                 let innovation = odometry - predicted.x.fixed_rows::<3>(BODY_VELOCITY);
@@ -411,5 +453,21 @@ impl StateEstimator {
             contact: input.contact,
         };
         Ok(())
+    }
+}
+
+/// A running sum of vectors and their count.
+#[derive(Clone, Copy, Default)]
+struct Vec3Sum {
+    sum: Vector3<f64>,
+    count: u32,
+}
+
+impl Vec3Sum {
+    fn add(self, v: Vector3<f64>) -> Self {
+        Vec3Sum {
+            sum: self.sum + v,
+            count: self.count + 1,
+        }
     }
 }
