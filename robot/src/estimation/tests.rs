@@ -434,3 +434,48 @@ fn contact_needs_the_plan_and_a_supporting_force() {
     let normal_n = estimate.normal_force_n[0].expect("regular leg");
     assert!((normal_n - 18.0 * 9.81 / 4.0).abs() < 1e-9, "{normal_n}");
 }
+
+/// Standing still while the LF foot creeps backwards at 4 cm/s for 2 s (its joints follow; the
+/// other feet stay put): the worst body position error, m.
+fn stand_with_a_creeping_foot(config: EstimatorConfig) -> f64 {
+    let model = canine().with_point_feet();
+    let (world_from_body, q0) = standing_pose(&model);
+    let mut estimator = StateEstimator::new(config, &model).expect("valid");
+    estimator.reset(world_from_body, &q0).expect("finite");
+    let leg = &model.legs()[0];
+    let start = leg.foot_in_body(&q0[0]);
+    let ik = crate::kinematics::IkConfig::default();
+    let (dt, speed) = (0.002, 0.04);
+    let mut q = q0;
+    let mut worst_m: f64 = 0.0;
+    for k in 1..=1000 {
+        let foot = start - Vector3::x() * (speed * k as f64 * dt);
+        let next = leg.inverse_kinematics(&foot, &q[0], &ik);
+        assert!(next.is_converged());
+        let qd: [f64; 3] = std::array::from_fn(|j| (next.q[j] - q[0][j]) / dt);
+        q[0] = next.q;
+        let mut input = resting_input(q);
+        input.qd_radps[0] = qd;
+        let state = estimator.update(&input).expect("valid");
+        let error = state.world_from_body.translation.vector - world_from_body.translation.vector;
+        worst_m = worst_m.max(error.norm());
+    }
+    worst_m
+}
+
+#[test]
+fn a_creeping_stance_foot_is_caught_and_does_not_drag_the_body_estimate() {
+    // 4 cm/s is five times under the single-sample slip gate (about 0.2 m/s): without the creep
+    // test the foot stays an anchor and drags the estimate by about a quarter of its 8 cm.
+    let caught = stand_with_a_creeping_foot(EstimatorConfig::default());
+    let dragged = stand_with_a_creeping_foot(EstimatorConfig {
+        creep_speed_mps: 0.0,
+        ..EstimatorConfig::default()
+    });
+    println!("creeping foot: worst body error {caught} m with the creep test, {dragged} m without");
+    assert!(
+        dragged > 0.01,
+        "the setup must mislead the filter: {dragged} m"
+    );
+    assert!(caught < 0.003, "{caught} m");
+}
