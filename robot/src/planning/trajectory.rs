@@ -55,12 +55,14 @@ impl SwingTrajectory {
     /// Position and velocity at time `t_s` since lift-off.
     ///
     /// The foot rises first and lands last: vertical motion follows two minimum-jerk halves
-    /// (up to the apex, down to touchdown) while horizontal motion is a minimum-jerk blend over
-    /// the middle 80 % of the swing, so the foot leaves and meets the ground vertically (no
-    /// scuffing a stair nosing).
+    /// (up to the apex, down to touchdown) while horizontal motion is a minimum-jerk blend from
+    /// 15 % to 70 % of the swing, so the foot leaves the ground vertically (no scuffing a stair
+    /// nosing) and spends the last 30 % descending straight onto its foothold: a foot whose
+    /// joint PD still lags horizontally catches up before it touches down instead of landing
+    /// short (3-4 cm short, near a nosing, with 80 % horizontal).
     pub fn sample(&self, t_s: f64) -> (Vector3<f64>, Vector3<f64>) {
         let u = (t_s / self.duration_s).clamp(0.0, 1.0);
-        let (lo, hi) = (0.1, 0.9);
+        let (lo, hi) = (0.15, 0.7);
         let (sh, dsh) = min_jerk((u - lo) / (hi - lo));
         let horizontal_rate = dsh / (hi - lo) / self.duration_s;
         let delta = self.end_in_world - self.start_in_world;
