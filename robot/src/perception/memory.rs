@@ -65,4 +65,64 @@ mod tests {
         let (r2, c2) = g.cell_at(-0.03, 0.0).expect("on the map");
         assert_eq!(z[g.index(r2, c2)], 0.15);
     }
+
+    /// The whole pipeline: Stairs II seen once, then 20 updates with no points while the body
+    /// creeps forward 1.3 cm per update (not a whole cell) and turns a little. Every cell is then
+    /// memory; each must hold exactly the height the first map had at its world position, so the
+    /// nosings stay where they were (resampling to the nearest cell of a grid that follows the
+    /// body continuously moved them by cells).
+    #[test]
+    fn memory_keeps_the_stair_edges_in_place_while_the_body_creeps_and_turns() {
+        use crate::perception::synthetic::{self, CloudConfig, Terrain};
+        use crate::perception::{PerceptionConfig, TerrainPerception};
+
+        let terrain = Terrain::stairs_ii(0.12);
+        let config = CloudConfig {
+            points: 60_000,
+            ..CloudConfig::default()
+        };
+        let (points, body_from_sensor, start) = synthetic::scene(&terrain, 0.35, &config);
+        let mut perception = TerrainPerception::new(PerceptionConfig::default()).expect("config");
+        let first = perception
+            .update(&points, &body_from_sensor, &start)
+            .expect("update")
+            .clone();
+        let mut world_from_body = start;
+        for k in 1..=20 {
+            let turn = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, 0.002 * k as f64);
+            world_from_body = nalgebra::Isometry3::from_parts(
+                nalgebra::Translation3::new(
+                    0.013 * k as f64,
+                    0.004 * k as f64,
+                    start.translation.z,
+                ),
+                turn,
+            );
+            perception
+                .update(&[], &body_from_sensor, &world_from_body)
+                .expect("update");
+        }
+        let last = perception.output();
+        let g = &last.geometry;
+        let mut compared = 0;
+        for i in 0..g.cells() {
+            if !last.valid[i] {
+                continue;
+            }
+            let (row, col) = g.row_col(i);
+            let world = last
+                .world_from_grid
+                .world_from_grid_xy(g.cell_centre_m(row, col));
+            let [x, y] = first.world_from_grid.grid_from_world_xy(world);
+            let (r0, c0) = g
+                .cell_at(x, y)
+                .expect("carried cells were on the first map");
+            let j = g.index(r0, c0);
+            assert!(first.valid[j]);
+            assert_eq!(last.heights_m[i], first.heights_m[j], "cell {row}, {col}");
+            compared += 1;
+        }
+        // The body moved 0.27 m: the rest of the first map is still on this one.
+        assert!(compared > g.cells() / 2, "only {compared} cells compared");
+    }
 }
