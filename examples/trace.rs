@@ -258,6 +258,7 @@ fn main() {
         {
             let t = sim.ground_truth();
             print!("  F t={:.3}", sim.sim_time_s());
+            #[allow(clippy::needless_range_loop)] // several per-leg arrays, indexed alike
             for leg in 0..4 {
                 let f = t.contact_force_in_world_n[leg];
                 let ft = f[0].hypot(f[1]);
@@ -289,6 +290,7 @@ fn main() {
         }
         if std::env::var("SLIPLOG").is_ok() {
             let t = sim.ground_truth();
+            #[allow(clippy::needless_range_loop)] // several per-leg arrays, indexed alike
             for leg in 0..4 {
                 if t.foot_slip_m[leg] > slip_seen[leg] + 0.005 {
                     slip_seen[leg] = t.foot_slip_m[leg];

@@ -46,6 +46,16 @@ pub struct MpcBenchReport {
     pub max_ms: f64,
     /// Mean interior-point iterations.
     pub mean_solver_iterations: f64,
+    /// Most interior-point iterations of one solve.
+    pub max_solver_iterations: u32,
+    /// Solves during which the thread was taken off the CPU (its scheduler timeslice count,
+    /// `/proc/thread-self/schedstat`, moved): their wall time includes someone else's work.
+    /// `None` where the count cannot be read (not Linux).
+    pub disturbed_solves: Option<usize>,
+    /// 99th percentile over the solves that kept the CPU throughout, ms (equal to `p99_ms`
+    /// where the count cannot be read). On a shared VM the p99 of all solves mostly measures
+    /// preemption; this one measures the solver.
+    pub undisturbed_p99_ms: f64,
     /// Solves that ended `Solved`.
     pub solved: usize,
     /// Solves that ended `AlmostSolved`.
@@ -111,6 +121,9 @@ pub fn run(iterations: usize) -> MpcBenchReport {
         mean_ms: 0.0,
         max_ms: 0.0,
         mean_solver_iterations: 0.0,
+        max_solver_iterations: 0,
+        disturbed_solves: None,
+        undisturbed_p99_ms: 0.0,
         solved: 0,
         almost_solved: 0,
         fallback: 0,
@@ -126,6 +139,9 @@ pub fn run(iterations: usize) -> MpcBenchReport {
     let mut reference = vec![SrbState::at_rest(Vector3::zeros(), 0.0); n];
     let mut schedule = vec![[true; 4]; n];
     let mut times_ms = Vec::with_capacity(iterations);
+    let mut undisturbed_ms = Vec::with_capacity(iterations);
+    let mut disturbed = 0usize;
+    let mut switches_readable = true;
     let mut solver_iterations = 0u64;
     for i in 0..WARMUP_SOLVES + iterations {
         // Deterministic variation: incommensurate sines of the solve index.
@@ -177,16 +193,24 @@ pub fn run(iterations: usize) -> MpcBenchReport {
             contact_schedule: &schedule,
             mu: BENCH_MU,
         };
+        let slices_before = scheduler_timeslices();
         let tick = Instant::now();
         let result = mpc.solve(&input);
         let elapsed_ms = tick.elapsed().as_secs_f64() * 1e3;
+        let slices_after = scheduler_timeslices();
         if i < WARMUP_SOLVES {
             continue;
         }
         times_ms.push(elapsed_ms);
+        match (slices_before, slices_after) {
+            (Some(a), Some(b)) if a == b => undisturbed_ms.push(elapsed_ms),
+            (Some(_), Some(_)) => disturbed += 1,
+            _ => switches_readable = false,
+        }
         match result {
             Ok(out) => {
                 solver_iterations += u64::from(out.iterations);
+                report.max_solver_iterations = report.max_solver_iterations.max(out.iterations);
                 match out.status {
                     MpcStatus::Solved => report.solved += 1,
                     MpcStatus::AlmostSolved => report.almost_solved += 1,
@@ -206,7 +230,22 @@ pub fn run(iterations: usize) -> MpcBenchReport {
     report.max_ms = at(1.0);
     report.mean_ms = times_ms.iter().sum::<f64>() / times_ms.len() as f64;
     report.mean_solver_iterations = solver_iterations as f64 / times_ms.len() as f64;
+    report.undisturbed_p99_ms = report.p99_ms;
+    if switches_readable {
+        report.disturbed_solves = Some(disturbed);
+        undisturbed_ms.sort_by(f64::total_cmp);
+        if let Some(last) = undisturbed_ms.len().checked_sub(1) {
+            report.undisturbed_p99_ms = undisturbed_ms[(last as f64 * 0.99).round() as usize];
+        }
+    }
     report
+}
+
+/// Times this thread has been put on a CPU (the third field of `/proc/thread-self/schedstat`),
+/// or `None` where that file does not exist.
+fn scheduler_timeslices() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    text.split_whitespace().nth(2)?.parse().ok()
 }
 
 #[cfg(test)]

@@ -87,10 +87,9 @@ mod tests {
             .update(&points, &body_from_sensor, &start)
             .expect("update")
             .clone();
-        let mut world_from_body = start;
         for k in 1..=20 {
             let turn = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, 0.002 * k as f64);
-            world_from_body = nalgebra::Isometry3::from_parts(
+            let world_from_body = nalgebra::Isometry3::from_parts(
                 nalgebra::Translation3::new(
                     0.013 * k as f64,
                     0.004 * k as f64,
