@@ -18,8 +18,9 @@
 //! The `baseline` planner is the same with friction left out: a fixed radius and `c_frict = 1`
 //! wherever the slope is standable.
 //!
-//! A region with no safe, reachable cell is widened (by 1.5x, twice, by default) before the leg
-//! is refused: over stepping stones the nominal foothold often lies above a gap.
+//! A region with no safe, reachable cell is widened before the leg is refused (over stepping
+//! stones the nominal foothold often lies above a gap): a friction-shrunk region to the full
+//! one first, then by 1.5x, twice, by default.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
@@ -60,8 +61,9 @@ pub struct FootstepConfig {
     /// m. Default 0.2: one riser of the paper's stairs (0.135 m, 0.15 m) but never two at once.
     pub max_step_height_m: f64,
     /// When the search region holds no usable cell (the nominal foothold lies over a gap
-    /// between stepping stones, say), it is widened by [`Self::widen_factor`] up to this many
-    /// times before the leg is refused. Default 2.
+    /// between stepping stones, say), it is widened to [`Self::search_radius_max_m`] (if friction
+    /// shrank it) and then by [`Self::widen_factor`] up to this many times before the leg is
+    /// refused. Default 2.
     pub widen_steps: usize,
     /// Growth of the search radius per widening. Default 1.5 (so 0.10 m becomes 0.15, then
     /// 0.225 m at most; the kinematic term still bounds what is reachable).
@@ -161,14 +163,22 @@ pub fn plan_foothold(
         1.0
     };
     let mut result = plan_foothold_within(config, query, radius, candidates);
-    for _ in 0..config.widen_steps {
-        match result {
-            Err(NoFoothold::NoSafeCell | NoFoothold::Unreachable) => {
-                radius *= growth;
-                result = plan_foothold_within(config, query, radius, candidates);
-            }
-            _ => break,
+    // Friction shrinks the first region only: a leg that finds nothing there searches the
+    // full region next, then widens from it.
+    let mut widenings = 0;
+    while matches!(
+        result,
+        Err(NoFoothold::NoSafeCell | NoFoothold::Unreachable)
+    ) {
+        if radius < config.search_radius_max_m {
+            radius = config.search_radius_max_m;
+        } else if widenings < config.widen_steps && growth > 1.0 {
+            radius *= growth;
+            widenings += 1;
+        } else {
+            break;
         }
+        result = plan_foothold_within(config, query, radius, candidates);
     }
     result
 }
