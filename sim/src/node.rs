@@ -102,6 +102,10 @@ pub struct NodeReport {
     pub decode_errors: u64,
     /// The robot fell.
     pub fell: bool,
+    /// Horizontal distance from the trunk to the scenario's goal at the end, m.
+    pub distance_to_goal_m: f64,
+    /// Largest foot slip of the run (before any fall), m.
+    pub max_slip_m: f64,
 }
 
 struct Endpoint {
@@ -266,6 +270,8 @@ pub fn run_node(
     }
     report.sim_time_s = sim.sim_time_s();
     report.fell = sim.ground_truth().fallen;
+    report.distance_to_goal_m = sim.ground_truth().distance_to_goal_m;
+    report.max_slip_m = sim.ground_truth().max_slip_m;
     tracing::info!(?report, "sim node done");
     Ok(report)
 }
