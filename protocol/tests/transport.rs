@@ -11,9 +11,10 @@ use foothold_protocol::*;
 
 const TIMEOUT: Duration = Duration::from_secs(10);
 
-/// Three consecutive free loopback ports, offset by the process id.
+/// Three consecutive free loopback ports, offset by the process id, below Linux's ephemeral
+/// range (32 768 and up), where a peer retrying a connection can end up connected to itself.
 fn free_port_base() -> u16 {
-    let mut base = 30_000 + (std::process::id() % 3_000) as u16 * 3;
+    let mut base = 20_000 + (std::process::id() % 3_000) as u16 * 3;
     while !(0..3).all(|i| TcpListener::bind(("127.0.0.1", base + i)).is_ok()) {
         base += 3;
     }
