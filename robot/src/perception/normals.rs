@@ -210,6 +210,10 @@ pub struct NormalField<'a> {
 
 /// Estimates a normal for every valid cell with at least `min_neighbours` valid neighbours (of 8).
 /// Returns the number of cells with a normal.
+///
+/// Interior cells whose whole 3x3 window is valid (almost all of them) take the closed form
+/// [`full_window_normal`], reading three row slices through `windows(3)` (no per-cell index
+/// arithmetic or bounds checks); the others accumulate [`Moments`] of their valid neighbours.
 pub fn estimate_normals(
     geometry: &GridGeometry,
     heights_m: &[f32],
@@ -219,71 +223,115 @@ pub fn estimate_normals(
 ) -> usize {
     let (rows, cols) = (geometry.rows, geometry.cols);
     let res = geometry.resolution_m;
+    let NormalField {
+        normals,
+        has_normal,
+        curvature,
+    } = out;
+    normals.fill([0.0; 3]);
+    has_normal.fill(false);
+    curvature.fill(0.0);
     let mut count = 0;
-    for row in 0..rows {
-        let r0 = row.saturating_sub(1);
-        let r1 = (row + 1).min(rows - 1);
-        for col in 0..cols {
+    let partial =
+        |row: usize, col: usize, normals: &mut [[f32; 3]], has: &mut [bool], curv: &mut [f32]| {
             let i = row * cols + col;
-            out.normals[i] = [0.0; 3];
-            out.has_normal[i] = false;
-            out.curvature[i] = 0.0;
-            if !valid[i] {
-                continue;
-            }
-            if row > 0 && row + 1 < rows && col > 0 && col + 1 < cols {
-                let window = [
-                    i - cols - 1,
-                    i - cols,
-                    i - cols + 1,
-                    i - 1,
-                    i,
-                    i + 1,
-                    i + cols - 1,
-                    i + cols,
-                    i + cols + 1,
-                ];
-                if window.iter().all(|&j| valid[j]) {
-                    if let Some(pca) = full_window_normal(res, window.map(|j| heights_m[j])) {
-                        out.normals[i] = pca.normal;
-                        out.has_normal[i] = true;
-                        out.curvature[i] = pca.curvature;
-                        count += 1;
-                    }
-                    continue;
-                }
-            }
-            let c0 = col.saturating_sub(1);
-            let c1 = (col + 1).min(cols - 1);
-            // Local coordinates about the centre cell keep the sums well conditioned.
-            let own = f64::from(heights_m[i]);
-            let mut moments = Moments::default();
-            for r in r0..=r1 {
-                let dx = (r as f64 - row as f64) * res;
-                for c in c0..=c1 {
-                    let j = r * cols + c;
-                    if valid[j] {
-                        let dy = (c as f64 - col as f64) * res;
-                        moments.add([dx, dy, f64::from(heights_m[j]) - own]);
-                    }
-                }
-            }
-            if moments.count() < min_neighbours + 1 {
-                continue;
-            }
-            if let Some(pca) = pca_normal(&moments) {
-                out.normals[i] = [
+            if let Some(pca) =
+                partial_window_normal(geometry, heights_m, valid, (row, col), min_neighbours)
+            {
+                normals[i] = [
                     pca.normal.x as f32,
                     pca.normal.y as f32,
                     pca.normal.z as f32,
                 ];
-                out.has_normal[i] = true;
-                out.curvature[i] = pca.curvature as f32;
+                has[i] = true;
+                curv[i] = pca.curvature as f32;
+                true
+            } else {
+                false
+            }
+        };
+    for row in 0..rows {
+        let interior_row = row > 0 && row + 1 < rows && cols >= 3;
+        if !interior_row {
+            for col in 0..cols {
+                if valid[row * cols + col] {
+                    count += usize::from(partial(row, col, normals, has_normal, curvature));
+                }
+            }
+            continue;
+        }
+        let vu = &valid[(row - 1) * cols..row * cols];
+        let vm = &valid[row * cols..(row + 1) * cols];
+        let vd = &valid[(row + 1) * cols..(row + 2) * cols];
+        let hu = &heights_m[(row - 1) * cols..row * cols];
+        let hm = &heights_m[row * cols..(row + 1) * cols];
+        let hd = &heights_m[(row + 1) * cols..(row + 2) * cols];
+        // The border columns of an interior row.
+        for col in [0, cols - 1] {
+            if vm[col] {
+                count += usize::from(partial(row, col, normals, has_normal, curvature));
+            }
+        }
+        let windows = vu
+            .windows(3)
+            .zip(vm.windows(3))
+            .zip(vd.windows(3))
+            .zip(hu.windows(3).zip(hm.windows(3)).zip(hd.windows(3)));
+        for (k, (((u, m), d), ((zu, zm), zd))) in windows.enumerate() {
+            if !m[1] {
+                continue;
+            }
+            let col = k + 1;
+            let full = u[0] && u[1] && u[2] && m[0] && m[2] && d[0] && d[1] && d[2];
+            if !full {
+                count += usize::from(partial(row, col, normals, has_normal, curvature));
+                continue;
+            }
+            let window = [
+                zu[0], zu[1], zu[2], zm[0], zm[1], zm[2], zd[0], zd[1], zd[2],
+            ];
+            if let Some(pca) = full_window_normal(res, window) {
+                let i = row * cols + col;
+                normals[i] = pca.normal;
+                has_normal[i] = true;
+                curvature[i] = pca.curvature;
                 count += 1;
             }
         }
     }
     count
+}
+
+/// PCA normal of cell `(row, col)` from its valid 3x3 neighbours (a window cut by the map
+/// border or by cells without data); `None` with fewer than `min_neighbours` of them.
+fn partial_window_normal(
+    geometry: &GridGeometry,
+    heights_m: &[f32],
+    valid: &[bool],
+    (row, col): (usize, usize),
+    min_neighbours: usize,
+) -> Option<PcaNormal> {
+    let (rows, cols) = (geometry.rows, geometry.cols);
+    let res = geometry.resolution_m;
+    let (r0, r1) = (row.saturating_sub(1), (row + 1).min(rows - 1));
+    let (c0, c1) = (col.saturating_sub(1), (col + 1).min(cols - 1));
+    // Local coordinates about the centre cell keep the sums well conditioned.
+    let own = f64::from(heights_m[row * cols + col]);
+    let mut moments = Moments::default();
+    for r in r0..=r1 {
+        let dx = (r as f64 - row as f64) * res;
+        for c in c0..=c1 {
+            let j = r * cols + c;
+            if valid[j] {
+                let dy = (c as f64 - col as f64) * res;
+                moments.add([dx, dy, f64::from(heights_m[j]) - own]);
+            }
+        }
+    }
+    if moments.count() < min_neighbours + 1 {
+        return None;
+    }
+    pca_normal(&moments)
 }
 
 #[cfg(test)]
