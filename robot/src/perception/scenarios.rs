@@ -39,10 +39,19 @@ fn dense() -> CloudConfig {
 
 /// The noise: 1 cm Gaussian z noise and 2 % outliers, at the paper's 20 000 points.
 fn noisy(seed: u64) -> CloudConfig {
+    noisy_with(seed, PAPER_POINTS)
+}
+
+/// Points of the paper's cloud over the 1 m map.
+const PAPER_POINTS: usize = 20_000;
+
+/// The noise at `points` points over the map.
+fn noisy_with(seed: u64, points: usize) -> CloudConfig {
     CloudConfig {
         noise_std_m: 0.01,
         outlier_fraction: 0.02,
         seed,
+        points,
         ..CloudConfig::default()
     }
 }
@@ -350,13 +359,13 @@ fn stairs_ii_gives_four_planes_riser_tread_and_exact_edges() {
 fn assert_noisy_stairs(
     terrain: Terrain,
     risers_x_m: &[f64],
-    riser_m: f64,
-    tread_m: f64,
+    (riser_m, tread_m): (f64, f64),
     tilt_bands: &[usize],
+    points: usize,
 ) {
     let (riser_rows, bands) = stairs_answer(risers_x_m);
     for seed in [1, 2, 3] {
-        let out = observe(&terrain, &noisy(seed));
+        let out = observe(&terrain, &noisy_with(seed, points));
         let ids = assert_planes_recovered(&out, &bands, seed);
         for &k in tilt_bands {
             let id = ids[k];
@@ -380,9 +389,9 @@ fn stairs_i_with_noise_and_outliers_keeps_planes_riser_and_tread() {
     assert_noisy_stairs(
         Terrain::stairs_i(0.06),
         &[0.06, 0.36],
-        0.135,
-        0.30,
+        (0.135, 0.30),
         &[0, 1, 2],
+        PAPER_POINTS,
     );
 }
 
@@ -405,21 +414,21 @@ fn stairs_ii_with_noise_and_outliers_keeps_planes_riser_and_tread() {
     assert_noisy_stairs(
         Terrain::stairs_ii(0.03),
         &[0.03, 0.23, 0.43],
-        0.15,
-        0.20,
+        (0.15, 0.20),
         &[0, 1, 2],
+        PAPER_POINTS,
     );
 }
 
 #[test]
-#[ignore = "at the statistical limit: the 6.5 cm strip of tread at the far map border has a tilt sigma of ~0.85 degrees from all its points (see tilt_sigma_deg); seed 2 fits it 1.09 degrees off"]
+#[ignore = "at the statistical limit: the 6.5 cm strip of tread at the far map border has a tilt sigma of ~0.85 degrees from all its points (see tilt_sigma_deg); seed 2 fits it 1.09 degrees off. A denser cloud does not help: at 60 000 points the 2 % outliers put one in most cells, highest-z binning keeps them, and the strip splits"]
 fn stairs_ii_with_noise_and_outliers_fits_even_the_border_strip_within_one_degree() {
     assert_noisy_stairs(
         Terrain::stairs_ii(0.03),
         &[0.03, 0.23, 0.43],
-        0.15,
-        0.20,
+        (0.15, 0.20),
         &[0, 1, 2, 3],
+        PAPER_POINTS,
     );
 }
 
@@ -484,9 +493,9 @@ fn stepping_stones_are_nine_planes_with_exact_rims() {
 
 /// Under noise: nine stones, each recovered by a region of at least `min_cells` cells and tilted
 /// less than `max_tilt_deg`, and no safe cell off a stone's interior.
-fn assert_noisy_stones(min_cells: u32, max_tilt_deg: f64) {
+fn assert_noisy_stones(min_cells: u32, max_tilt_deg: f64, points: usize) {
     for seed in [1, 2, 3] {
-        let out = observe(&Terrain::stepping_stones(), &noisy(seed));
+        let out = observe(&Terrain::stepping_stones(), &noisy_with(seed, points));
         assert_eq!(out.regions.len(), 9, "seed {seed}");
         for r in &out.regions {
             let tilt = angle_deg(r.normal, UP);
@@ -516,16 +525,19 @@ fn stepping_stones_with_noise_and_outliers_stay_nine_safe_islands() {
     // The tilt bound here is 3 sigma of the best possible fit (see `tilt_sigma_deg`): a stone
     // returns ~650 of the 20 000 points over its 0.18 m, which fixes each tilt component to
     // ~0.43 degrees (1 sigma), so "within 1 degree" (2.3 sigma of the tilt's magnitude) fails
-    // on ~4 % of stones whatever the estimator; that bound is the ignored test below.
+    // on ~4 % of stones whatever the estimator; at three times the points it holds (below).
     let sigma = tilt_sigma_deg(0.01, 20_000.0 * 0.18 * 0.18, 0.18);
     assert!((0.40..0.46).contains(&sigma), "{sigma}");
-    assert_noisy_stones(35, 3.0 * sigma);
+    assert_noisy_stones(35, 3.0 * sigma, PAPER_POINTS);
 }
 
 #[test]
-#[ignore = "at the statistical limit: a stone's tilt has a sigma of ~0.43 degrees per axis from all its ~650 points, so about 1 in 25 stones exceeds 1 degree; seeds 2 and 3 have one each (1.25, 1.09)"]
-fn stepping_stones_with_noise_and_outliers_fit_every_stone_within_one_degree() {
-    assert_noisy_stones(35, 1.0);
+fn stepping_stones_with_noise_and_outliers_fit_every_stone_within_one_degree_at_60k_points() {
+    // At three times the paper's points a stone's tilt sigma is ~0.25 degrees per axis: the
+    // 1 degree bound is 4 sigma and holds on every stone of every seed.
+    let sigma = tilt_sigma_deg(0.01, 60_000.0 * 0.18 * 0.18, 0.18);
+    assert!(sigma < 0.26, "{sigma}");
+    assert_noisy_stones(35, 1.0, 3 * PAPER_POINTS);
 }
 
 // ---------------------------------------------------------------------------------------------
