@@ -9,9 +9,14 @@
 //! targets plus `J^T f` feed-forward.
 
 mod config;
+/// Ground reaction forces (MPC) and joint targets.
+mod forces;
 mod inputs;
+/// The gait, footstep and body-pose planning, swing trajectories.
+mod keyframes;
 mod outbox;
 mod reference;
+/// One control tick: state, perception, plan, forces.
 mod step;
 
 pub use config::{PlannerKind, RobotConfig, RobotConfigError, StateSourceKind};
@@ -86,7 +91,7 @@ pub struct RobotController {
     joints: JointController,
     command_names: Vec<String>,
     gait: CrawlGait,
-    plan: step::PlanState,
+    plan: keyframes::PlanState,
     goal: Option<Goal>,
     last_command: Option<JointCommand>,
     last_t_s: Option<f64>,
@@ -141,7 +146,7 @@ impl RobotController {
             estimator,
             joints,
             command_names,
-            plan: step::PlanState::default(),
+            plan: keyframes::PlanState::default(),
             goal: None,
             last_command: None,
             last_t_s: None,
