@@ -82,6 +82,9 @@ fn main() {
     if let Some(v) = env_f64("CREEP_V") {
         config.estimator.creep_speed_mps = v;
     }
+    if let Some(v) = env_f64("SETTLE") {
+        config.estimator.touchdown_settle_s = v;
+    }
     if let Some(v) = env_f64("CREEP_TAU") {
         config.estimator.creep_filter_s = v;
     }

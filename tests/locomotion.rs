@@ -97,6 +97,16 @@ fn it_climbs_stairs_i_to_the_landing_without_a_fall() {
 }
 
 #[test]
+fn it_climbs_stairs_ii_on_half_the_friction_without_a_fall() {
+    // 10 steps of 0.15 m at 36.9 degrees, mu 0.4: the landing is 1.5 m up.
+    let walk = walk("stairs-2", 0.4, 1);
+    let r = &walk.result;
+    assert!(r.reached_goal && !r.fell, "{r:?}");
+    let z = walk.sim.ground_truth().world_from_body.translation_m[2];
+    assert!(z > 1.5, "trunk at {z} m");
+}
+
+#[test]
 fn it_crosses_the_stepping_stones_without_a_fall() {
     let walk = walk("stones", 0.8, 1);
     let r = &walk.result;
