@@ -7,10 +7,13 @@
 //!   (z up, x forward: climbing means nose up, a negative pitch about +y.)
 //! - **CoM**: the centre of the four feet, shifted along the heading by the walking lead
 //!   (`lead_m`, a quarter stride) and by `lambda_phase * hip_base_m` (the front-rear hip
-//!   distance), uphill on stairs, then
-//!   friction-scaled: the motion from the current CoM to that target is multiplied by
-//!   `1 - lambda_frict * (1 - min(mu / mu_ref, 1))` so that on slippery ground the body moves
-//!   less and the contact forces stay closer to vertical. Then it is moved (towards the
+//!   distance), uphill on stairs, then friction-scaled: the sideways part of the motion from
+//!   the current CoM to that target, and the stair shift, are multiplied by
+//!   `1 - lambda_frict * (1 - min(mu / mu_ref, 1))`, so that on slippery ground the body sways
+//!   less and the contact forces stay closer to vertical; the progress along the heading is
+//!   the walk itself and is not scaled (scaling it too made the body lag its feet, and at
+//!   mu 0.2 on Stairs II the friction-aware planner then slipped more than the baseline: 4/5
+//!   and 8-11 cm, against 5/5 and 6-9 cm now). Then it is moved (towards the
 //!   triangle's incentre) just far enough to be `support_margin_m` inside the support triangle
 //!   of the three stance feet: the smallest shift that is statically stable, which keeps the
 //!   crawl's body sway small.
@@ -217,7 +220,11 @@ pub fn plan_body_pose(config: &BodyPoseConfig, query: &BodyPoseQuery) -> BodyPos
         };
         let scale = 1.0 - config.lambda_frict * (1.0 - t);
         let current = query.world_from_body.translation.vector.xy();
-        target = current + (target - current) * scale;
+        let d = target - current;
+        let along = heading * d.dot(&heading);
+        let across = d - along;
+        let stair_shift = heading * (uphill * lambda * query.hip_base_m);
+        target = current + along - stair_shift * (1.0 - scale) + across * scale;
     }
     let com = clamp_into(&triangle, target, config.support_margin_m);
     // Height over the mean of all four feet, not of the three stance feet: with the front feet
@@ -296,7 +303,7 @@ mod tests {
     }
 
     #[test]
-    fn low_friction_reduces_the_com_motion_but_keeps_it_supported() {
+    fn low_friction_reduces_the_com_sway_but_keeps_it_supported() {
         let config = BodyPoseConfig::default();
         // LF (about to swing) sits back, so the centre of the four feet, (-0.095, 0), is 4.9 cm
         // inside the triangle RF-LB-RB and no clamp interferes with the friction scaling.
@@ -307,15 +314,19 @@ mod tests {
         let moved = |config: &BodyPoseConfig, mu| {
             let pose = plan_body_pose(config, &BodyPoseQuery { mu, ..q });
             assert!(pose.support_margin_m >= config.support_margin_m - 1e-9);
-            (pose.world_from_body.translation.vector.xy() - start).norm()
+            pose.world_from_body.translation.vector.xy() - start
         };
-        // 1 - lambda_frict (1 - 0.2 / 0.8) = 0.8125 of the motion at mu = 0.2.
-        assert!((moved(&config, 0.2) / moved(&config, 0.8) - 0.8125).abs() < 1e-9);
+        // Heading +x: the sideways sway (y) is 1 - lambda_frict (1 - 0.2 / 0.8) = 0.8125 of its
+        // mu = 0.8 value at mu = 0.2; the progress along the heading (x) is the same.
+        let (slippery, grippy) = (moved(&config, 0.2), moved(&config, 0.8));
+        assert!(grippy.y.abs() > 0.01);
+        assert!((slippery.y / grippy.y - 0.8125).abs() < 1e-9);
+        assert!((slippery.x - grippy.x).abs() < 1e-12);
         let baseline = BodyPoseConfig {
             friction_aware: false,
             ..config.clone()
         };
-        assert!((moved(&baseline, 0.2) - moved(&baseline, 0.8)).abs() < 1e-12);
+        assert!((moved(&baseline, 0.2) - moved(&baseline, 0.8)).norm() < 1e-12);
     }
 
     #[test]
