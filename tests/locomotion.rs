@@ -86,24 +86,25 @@ fn on_flat_ground_it_walks_three_metres_at_8_cm_s_stops_within_5_cm_and_knows_wh
     assert!(v[0].hypot(v[1]) < 0.01, "still moving at {v:?}");
 }
 
-#[test]
-fn it_climbs_stairs_i_to_the_landing_without_a_fall() {
-    // 10 steps of 0.135 m: the landing is 1.35 m above the start.
-    let walk = walk("stairs-1", 0.8, 1);
+/// Climbs `scenario` at `mu` (seed 1) to its landing, `landing_z_m` above the start, unfallen.
+fn climbs_to_the_landing(scenario: &str, mu: f64, landing_z_m: f64) {
+    let walk = walk(scenario, mu, 1);
     let r = &walk.result;
     assert!(r.reached_goal && !r.fell, "{r:?}");
     let z = walk.sim.ground_truth().world_from_body.translation_m[2];
-    assert!(z > 1.35, "trunk at {z} m");
+    assert!(z > landing_z_m, "trunk at {z} m");
+}
+
+#[test]
+fn it_climbs_stairs_i_to_the_landing_without_a_fall() {
+    // 10 steps of 0.135 m: the landing is 1.35 m above the start.
+    climbs_to_the_landing("stairs-1", 0.8, 1.35);
 }
 
 #[test]
 fn it_climbs_stairs_ii_on_half_the_friction_without_a_fall() {
     // 10 steps of 0.15 m at 36.9 degrees, mu 0.4: the landing is 1.5 m up.
-    let walk = walk("stairs-2", 0.4, 1);
-    let r = &walk.result;
-    assert!(r.reached_goal && !r.fell, "{r:?}");
-    let z = walk.sim.ground_truth().world_from_body.translation_m[2];
-    assert!(z > 1.5, "trunk at {z} m");
+    climbs_to_the_landing("stairs-2", 0.4, 1.5);
 }
 
 #[test]
