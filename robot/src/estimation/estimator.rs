@@ -329,27 +329,30 @@ impl StateEstimator {
                     Some(rolling_in_world[leg] - rotation * foot_velocity_in_body);
             }
         }
+        // Committed with the filter, below.
+        let mut creep_mps = self.creep_mps;
         let mut creeping = [false; 4];
         let blend = (dt_s / c.creep_filter_s).min(1.0);
         for leg in 0..4 {
             let Some(own) = odometry_in_world[leg] else {
                 if !matches!(phases[leg], LegPhase::Stance { .. }) {
-                    self.creep_mps[leg] = Vector3::zeros();
+                    creep_mps[leg] = Vector3::zeros();
                 }
                 continue;
             };
-            let others: Vec3Sum = odometry_in_world
-                .iter()
-                .enumerate()
-                .filter(|(other, _)| *other != leg)
-                .filter_map(|(_, v)| *v)
-                .fold(Vec3Sum::default(), Vec3Sum::add);
-            if others.count >= 2 {
-                let residual = own - others.sum / f64::from(others.count);
-                self.creep_mps[leg] += (residual - self.creep_mps[leg]) * blend;
+            let (mut others_sum, mut others) = (Vector3::zeros(), 0u32);
+            for (other, odometry) in odometry_in_world.iter().enumerate() {
+                if let Some(v) = odometry.filter(|_| other != leg) {
+                    others_sum += v;
+                    others += 1;
+                }
+            }
+            if others >= 2 {
+                let residual = own - others_sum / f64::from(others);
+                creep_mps[leg] += (residual - creep_mps[leg]) * blend;
             }
             creeping[leg] =
-                c.creep_speed_mps > 0.0 && self.creep_mps[leg].xy().norm() > c.creep_speed_mps;
+                c.creep_speed_mps > 0.0 && creep_mps[leg].xy().norm() > c.creep_speed_mps;
         }
 
         // Measurements.
@@ -437,6 +440,7 @@ impl StateEstimator {
         }
         self.filter = corrected;
         self.phases = phases;
+        self.creep_mps = creep_mps;
         let x = &self.filter.x;
         let mut feet_in_world_m = [Vector3::zeros(); 4];
         for (leg, foot) in feet_in_world_m.iter_mut().enumerate() {
@@ -453,21 +457,5 @@ impl StateEstimator {
             contact: input.contact,
         };
         Ok(())
-    }
-}
-
-/// A running sum of vectors and their count.
-#[derive(Clone, Copy, Default)]
-struct Vec3Sum {
-    sum: Vector3<f64>,
-    count: u32,
-}
-
-impl Vec3Sum {
-    fn add(self, v: Vector3<f64>) -> Self {
-        Vec3Sum {
-            sum: self.sum + v,
-            count: self.count + 1,
-        }
     }
 }
