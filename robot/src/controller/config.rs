@@ -68,7 +68,9 @@ pub struct RobotConfig {
     /// The swing ends this far below the foothold, so the foot reaches the ground despite
     /// tracking error, m. Default 0.01.
     pub touchdown_depth_m: f64,
-    /// The goal counts as reached within this horizontal distance, m. Default 0.05.
+    /// The goal counts as reached within this horizontal distance of the body estimate, m.
+    /// Default 0.03: under the scenarios' 5 cm with room for the estimator's few millimetres
+    /// (at 5 cm a robot whose estimate said 4.9 cm stopped 5.2 cm short).
     pub goal_tolerance_m: f64,
     /// Period of Health reports, s. Default 1.
     pub health_period_s: f64,
@@ -99,7 +101,7 @@ impl Default for RobotConfig {
             stride_m: 0.28,
             swing_clearance_m: 0.06,
             touchdown_depth_m: 0.01,
-            goal_tolerance_m: 0.05,
+            goal_tolerance_m: 0.03,
             health_period_s: 1.0,
             state_period_s: 0.02,
         }
