@@ -319,12 +319,13 @@ impl StateEstimator {
 
         // Leg odometry of the settled feet, and the creep test: each against the mean of the
         // others, low-passed.
+        let legs_now: [(Vector3<f64>, Matrix3<f64>); 4] =
+            std::array::from_fn(|leg| self.legs[leg].foot_and_jacobian(&input.q_rad[leg]));
         let mut odometry_in_world: [Option<Vector3<f64>>; 4] = [None; 4];
-        for (leg, kinematics) in self.legs.iter().enumerate() {
+        for (leg, (foot_in_body, jacobian)) in legs_now.iter().enumerate() {
             if settled[leg] {
-                let (foot_in_body, jacobian) = kinematics.foot_and_jacobian(&input.q_rad[leg]);
                 let foot_velocity_in_body = jacobian * Vector3::from(input.qd_radps[leg])
-                    + angular_velocity_in_body.cross(&foot_in_body);
+                    + angular_velocity_in_body.cross(foot_in_body);
                 odometry_in_world[leg] =
                     Some(rolling_in_world[leg] - rotation * foot_velocity_in_body);
             }
@@ -360,9 +361,7 @@ impl StateEstimator {
         let mut z = MeasurementVector::zeros();
         let mut r_diagonal = MeasurementVector::repeat(1.0);
         let mut slipped = [false; 4];
-        for (leg, kinematics) in self.legs.iter().enumerate() {
-            let foot_in_body = kinematics.foot_in_body(&input.q_rad[leg]);
-
+        for (leg, (foot_in_body, _)) in legs_now.iter().enumerate() {
             let row = relative_position_row(leg);
             h.fixed_view_mut::<3, 3>(row, BODY_POSITION)
                 .fill_diagonal(-1.0);
