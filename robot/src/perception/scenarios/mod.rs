@@ -56,21 +56,32 @@ fn noisy_with(seed: u64, points: usize) -> CloudConfig {
     }
 }
 
-fn observe_with(config: PerceptionConfig, terrain: &Terrain, cloud: &CloudConfig) -> TerrainOutput {
+/// One update of a fresh pipeline with `config` on `terrain` seen from `world_from_body` through
+/// [`example_body_from_sensor`].
+fn observe_from(
+    config: PerceptionConfig,
+    terrain: &Terrain,
+    world_from_body: &Isometry3<f64>,
+    cloud: &CloudConfig,
+) -> TerrainOutput {
     let mut perception = TerrainPerception::new(config).unwrap();
-    let pose = body_pose_over(terrain, [0.0, 0.0], BODY_HEIGHT_M, 0.0, 0.0);
     let mut points = Vec::new();
     generate_cloud(
         terrain,
         cloud,
-        &pose,
+        world_from_body,
         &example_body_from_sensor(),
         &mut points,
     );
     perception
-        .update(&points, &example_body_from_sensor(), &pose)
+        .update(&points, &example_body_from_sensor(), world_from_body)
         .unwrap()
         .clone()
+}
+
+fn observe_with(config: PerceptionConfig, terrain: &Terrain, cloud: &CloudConfig) -> TerrainOutput {
+    let pose = body_pose_over(terrain, [0.0, 0.0], BODY_HEIGHT_M, 0.0, 0.0);
+    observe_from(config, terrain, &pose, cloud)
 }
 
 fn observe(terrain: &Terrain, cloud: &CloudConfig) -> TerrainOutput {
@@ -269,18 +280,7 @@ fn ramp_seen_by_a_yawed_robot_has_its_normal_rotated_into_the_grid_frame() {
     let yaw = 30.0f64.to_radians();
     let terrain = Terrain::ramp_15_deg(-2.0);
     let pose = body_pose_over(&terrain, [1.0, 0.5], BODY_HEIGHT_M, yaw, 0.0);
-    let mut points = Vec::new();
-    generate_cloud(
-        &terrain,
-        &dense(),
-        &pose,
-        &example_body_from_sensor(),
-        &mut points,
-    );
-    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
-    let out = perception
-        .update(&points, &example_body_from_sensor(), &pose)
-        .unwrap();
+    let out = observe_from(PerceptionConfig::default(), &terrain, &pose, &dense());
     assert!((out.world_from_grid.yaw_rad - yaw).abs() < 1e-9);
     // The origin is the body's x, y rounded to whole cells along the grid axes.
     let offset = (out.world_from_grid.x_m - 1.0).hypot(out.world_from_grid.y_m - 0.5);

@@ -13,18 +13,7 @@ fn body_pitch_and_roll_do_not_tilt_the_gravity_aligned_map() {
         Translation3::new(-3.0, 7.0, BODY_HEIGHT_M),
         UnitQuaternion::from_euler_angles(0.1, -0.2, 2.0),
     );
-    let mut points = Vec::new();
-    generate_cloud(
-        &terrain,
-        &dense(),
-        &pose,
-        &example_body_from_sensor(),
-        &mut points,
-    );
-    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
-    let out = perception
-        .update(&points, &example_body_from_sensor(), &pose)
-        .unwrap();
+    let out = observe_from(PerceptionConfig::default(), &terrain, &pose, &dense());
     assert_eq!(out.regions.len(), 1);
     assert!(angle_deg(out.regions[0].normal, UP) < 1e-3);
     assert!(out.regions[0].centroid_m[2].abs() < 1e-5);
@@ -38,18 +27,7 @@ fn moving_robot_and_stairs_together_gives_the_same_map() {
     // whole cells.
     let terrain = Terrain::stairs_ii(5.04);
     let pose = body_pose_over(&terrain, [5.01, -3.99], BODY_HEIGHT_M, 0.0, 0.0);
-    let mut points = Vec::new();
-    generate_cloud(
-        &terrain,
-        &dense(),
-        &pose,
-        &example_body_from_sensor(),
-        &mut points,
-    );
-    let mut perception = TerrainPerception::new(PerceptionConfig::default()).unwrap();
-    let there = perception
-        .update(&points, &example_body_from_sensor(), &pose)
-        .unwrap();
+    let there = observe_from(PerceptionConfig::default(), &terrain, &pose, &dense());
     assert_eq!(here.plane_id, there.plane_id);
     assert_eq!(here.safe, there.safe);
 }
