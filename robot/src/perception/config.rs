@@ -83,6 +83,13 @@ pub struct PerceptionConfig {
     /// Regions with fewer cells are not planes. Default 20 (0.018 m^2 at 3 cm: several foot
     /// contacts; smaller patches under 1 cm noise are mostly fragments of outlier clusters).
     pub min_region_cells: usize,
+    /// Regions with fewer safe cells (cells the 3x3 cross erosion keeps) are not planes either.
+    /// Default 1: a region the erosion empties, such as a strip two cells wide at the map border
+    /// or between two edges, holds no foothold, and its plane fit is too short in one direction
+    /// to give its normal to a degree (a 6.5 cm strip under 1 cm noise: ~0.85 degrees, 1 sigma).
+    /// As in ETH's convex_plane_decomposition, which drops regions that vanish under erosion.
+    /// 0 keeps them.
+    pub min_region_safe_cells: usize,
     /// Grid y of the row along which stair steps are probed, m. Default 0.0 (body centre line).
     pub stair_probe_y_m: f64,
     /// Half width of the band around the probe row whose per-column smallest x is taken as a
@@ -130,6 +137,7 @@ impl Default for PerceptionConfig {
             plane_fit_tolerance_m: 0.01,
             connectivity: Connectivity::Four,
             min_region_cells: 20,
+            min_region_safe_cells: 1,
             stair_probe_y_m: 0.0,
             stair_probe_half_width_m: 0.06,
             stair_min_riser_m: 0.05,

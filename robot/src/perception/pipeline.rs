@@ -349,6 +349,7 @@ impl TerrainPerception {
             max_step_m: c.max_step_m as f32,
             connectivity: c.connectivity,
             min_region_cells: c.min_region_cells,
+            min_interior_cells: c.min_region_safe_cells,
             fit_tolerance_m: c.plane_fit_tolerance_m as f32,
         };
         let surface = &self.surface;

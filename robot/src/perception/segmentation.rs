@@ -65,6 +65,9 @@ pub struct SegmentationParams {
     pub connectivity: Connectivity,
     /// Regions with fewer cells are not planes.
     pub min_region_cells: usize,
+    /// Regions with fewer interior cells (all four edge-neighbours on the map and in the region:
+    /// the cells [`super::erosion::erode_planes`] keeps) are not planes.
+    pub min_interior_cells: usize,
     /// Largest vertical distance from a region's fitted plane of the heights in a truncated
     /// window for its cell to join by the plane test, m; 0 turns that test off.
     pub fit_tolerance_m: f32,
@@ -237,10 +240,7 @@ impl Segmenter {
                 }
             }
             if self.queue.len() < params.min_region_cells {
-                for &packed in &self.queue {
-                    let (row, col) = unpack(packed);
-                    plane_id[row * cols + col] = NO_PLANE;
-                }
+                unlabel(&self.queue, cols, plane_id);
                 continue;
             }
             if params.fit_tolerance_m > 0.0 {
@@ -256,7 +256,8 @@ impl Segmenter {
                     plane_id,
                 );
             }
-            // Accepted: centroid, plane-fit normal and boundary cells.
+            // Centroid, plane-fit normal and boundary cells; a region with too few interior
+            // (non-boundary) cells is dropped here.
             let start = boundary_cells.len();
             let mut centroid = [0.0f64; 3];
             for &packed in &self.queue {
@@ -273,6 +274,11 @@ impl Segmenter {
                 }
             }
             let count = self.queue.len();
+            if count - (boundary_cells.len() - start) < params.min_interior_cells {
+                boundary_cells.truncate(start);
+                unlabel(&self.queue, cols, plane_id);
+                continue;
+            }
             let sum_norm = (normal_sum[0] * normal_sum[0]
                 + normal_sum[1] * normal_sum[1]
                 + normal_sum[2] * normal_sum[2])
@@ -479,6 +485,14 @@ impl RegionFit {
     }
 }
 
+/// Returns the cells of a rejected region (packed in `queue`) to [`NO_PLANE`].
+fn unlabel(queue: &[u32], cols: usize, plane_id: &mut [u32]) {
+    for &packed in queue {
+        let (row, col) = unpack(packed);
+        plane_id[row * cols + col] = NO_PLANE;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -490,6 +504,7 @@ mod tests {
             max_step_m: 0.04,
             connectivity: Connectivity::Four,
             min_region_cells: 4,
+            min_interior_cells: 0,
             fit_tolerance_m: 0.01,
         }
     }
@@ -565,6 +580,33 @@ mod tests {
         let r = run(&g, &heights, &normals, &has);
         assert!(r.regions.is_empty());
         assert!(r.plane_id.iter().all(|&id| id == NO_PLANE));
+    }
+
+    #[test]
+    fn a_strip_the_erosion_would_empty_is_not_a_plane() {
+        // Rows 0-1: a two-row strip at the grid border, a 0.1 m step below rows 2-9. Every strip
+        // cell touches the border or the step, so it has no interior cell.
+        let g = GridGeometry::from_lengths(0.3, 0.3, 0.03);
+        let heights: Vec<f32> = (0..g.cells())
+            .map(|i| if g.row_col(i).0 < 2 { 0.0 } else { 0.1 })
+            .collect();
+        let normals = vec![[0.0, 0.0, 1.0]; g.cells()];
+        let has = vec![true; g.cells()];
+        let keep_all = run(&g, &heights, &normals, &has);
+        assert_eq!(keep_all.regions.len(), 2);
+        let with_interior = SegmentationParams {
+            min_interior_cells: 1,
+            ..params()
+        };
+        let r = run_with(&g, &heights, &normals, &has, &with_interior);
+        assert_eq!(r.regions.len(), 1);
+        assert_eq!(r.regions[0].id, 1);
+        assert_eq!(r.regions[0].cell_count, 8 * 10);
+        assert_eq!(r.boundary.len(), 8 * 10 - 6 * 8);
+        for i in 0..g.cells() {
+            let expected = if g.row_col(i).0 < 2 { NO_PLANE } else { 1 };
+            assert_eq!(r.plane_id[i], expected, "cell {i}");
+        }
     }
 
     #[test]

@@ -103,7 +103,8 @@ fn angle_deg(n: [f32; 3], reference: [f64; 3]) -> f64 {
 }
 
 /// Plane rows of a level-stepped terrain whose risers lie in `riser_rows` (ascending): each
-/// level's rows, less one row on each side that has a riser.
+/// level's rows, less one row on each side that has a riser. A level of fewer than 3 rows is no
+/// plane: the erosion would leave it no safe cell (`min_region_safe_cells`).
 fn stepped_plane_rows(riser_rows: &[usize]) -> Vec<(usize, usize)> {
     let mut bounds = vec![0];
     bounds.extend_from_slice(riser_rows);
@@ -116,7 +117,7 @@ fn stepped_plane_rows(riser_rows: &[usize]) -> Vec<(usize, usize)> {
             let hi = if w[1] == N { N - 1 } else { w[1] - 2 };
             (lo, hi)
         })
-        .filter(|(lo, hi)| lo <= hi)
+        .filter(|(lo, hi)| lo + 2 <= *hi)
         .collect()
 }
 
@@ -338,10 +339,12 @@ fn stairs_i_gives_three_planes_riser_tread_and_exact_edges() {
 }
 
 #[test]
-fn stairs_ii_gives_four_planes_riser_tread_and_exact_edges() {
-    // Risers at 0.03 (row 17), 0.23 (row 24), 0.43 (row 30).
+fn stairs_ii_gives_three_planes_riser_tread_and_exact_edges() {
+    // Risers at 0.03 (row 17), 0.23 (row 24), 0.43 (row 30). The third tread's 2 rows beyond
+    // the last riser are too narrow to be a plane (see the strip test below).
     let (risers, bands) = stairs_answer(&[0.03, 0.23, 0.43]);
     assert_eq!(risers, [17, 24, 30]);
+    assert_eq!(bands.len(), 3);
     let out = observe(&Terrain::stairs_ii(0.03), &dense());
     assert_row_band_masks(&out, &bands);
     // First rows 18 and 25: 7 cells = 0.21 m for a 0.20 m tread (quantisation, < 1 cell).
@@ -353,22 +356,19 @@ fn stairs_ii_gives_four_planes_riser_tread_and_exact_edges() {
     }
 }
 
-/// Under noise: every tread recovered with a level normal, riser and tread; and safety, the
-/// property that matters: no safe cell within the rows the geometry makes unsafe at each riser.
-/// The tilt is checked on the bands listed in `tilt_bands` (indices into the noise-free bands).
+/// Under noise: every tread recovered with a level normal (within 1 degree), riser and tread;
+/// and safety, the property that matters: no safe cell within the rows the geometry makes unsafe
+/// at each riser.
 fn assert_noisy_stairs(
     terrain: Terrain,
     risers_x_m: &[f64],
     (riser_m, tread_m): (f64, f64),
-    tilt_bands: &[usize],
     points: usize,
 ) {
     let (riser_rows, bands) = stairs_answer(risers_x_m);
     for seed in [1, 2, 3] {
         let out = observe(&terrain, &noisy_with(seed, points));
-        let ids = assert_planes_recovered(&out, &bands, seed);
-        for &k in tilt_bands {
-            let id = ids[k];
+        for id in assert_planes_recovered(&out, &bands, seed) {
             let tilt = angle_deg(out.regions[id as usize - 1].normal, UP);
             assert!(tilt < 1.0, "seed {seed} region {id}: {tilt} degrees");
         }
@@ -390,7 +390,6 @@ fn stairs_i_with_noise_and_outliers_keeps_planes_riser_and_tread() {
         Terrain::stairs_i(0.06),
         &[0.06, 0.36],
         (0.135, 0.30),
-        &[0, 1, 2],
         PAPER_POINTS,
     );
 }
@@ -405,31 +404,42 @@ fn tilt_sigma_deg(noise_m: f64, points: f64, extent_m: f64) -> f64 {
 
 #[test]
 fn stairs_ii_with_noise_and_outliers_keeps_planes_riser_and_tread() {
-    // Stairs II's fourth band is the 6.5 cm of the third tread between its riser (x = 0.43) and
-    // the map's far edge (0.495): ~1300 of the 20 000 points, whose tilt along x no estimator
-    // can know better than ~0.85 degrees (1 sigma), so it is recovered as a plane (coverage)
-    // but its tilt is checked in the ignored test below, not here.
-    let sigma = tilt_sigma_deg(0.01, 20_000.0 * 0.065 * 0.99, 0.065);
-    assert!(sigma > 0.8, "{sigma}");
     assert_noisy_stairs(
         Terrain::stairs_ii(0.03),
         &[0.03, 0.23, 0.43],
         (0.15, 0.20),
-        &[0, 1, 2],
         PAPER_POINTS,
     );
 }
 
 #[test]
-#[ignore = "at the statistical limit: the 6.5 cm strip of tread at the far map border has a tilt sigma of ~0.85 degrees from all its points (see tilt_sigma_deg); seed 2 fits it 1.09 degrees off. A denser cloud does not help: at 60 000 points the 2 % outliers put one in most cells, highest-z binning keeps them, and the strip splits"]
-fn stairs_ii_with_noise_and_outliers_fits_even_the_border_strip_within_one_degree() {
-    assert_noisy_stairs(
-        Terrain::stairs_ii(0.03),
-        &[0.03, 0.23, 0.43],
-        (0.15, 0.20),
-        &[0, 1, 2, 3],
-        PAPER_POINTS,
-    );
+fn a_tread_strip_too_narrow_to_fit_is_no_plane_even_under_noise() {
+    // Stairs II's third tread shows only 6.5 cm (rows 31-32) between its riser (x = 0.43) and
+    // the map's far edge (0.495): ~1300 of the 20 000 points, whose tilt along x no estimator
+    // can know better than ~0.85 degrees (1 sigma). The erosion leaves it no safe cell, so it is
+    // no plane: nothing may stand on it or read its normal. It becomes one when the robot is
+    // close enough to see 3 rows of it.
+    let sigma = tilt_sigma_deg(0.01, 20_000.0 * 0.065 * 0.99, 0.065);
+    assert!(sigma > 0.8, "{sigma}");
+    let strip = |out: &TerrainOutput| {
+        (31..N)
+            .flat_map(|row| (0..N).map(move |col| row * N + col))
+            .filter(|&i| out.plane_id[i] != NO_PLANE)
+            .count()
+    };
+    assert_eq!(strip(&observe(&Terrain::stairs_ii(0.03), &dense())), 0);
+    for seed in [1, 2, 3] {
+        let out = observe(&Terrain::stairs_ii(0.03), &noisy_with(seed, PAPER_POINTS));
+        assert_eq!(strip(&out), 0, "seed {seed}");
+    }
+    // With the rule off, the strip is a plane of its own (noise-free).
+    let config = PerceptionConfig {
+        min_region_safe_cells: 0,
+        ..PerceptionConfig::default()
+    };
+    let out = observe_with(config, &Terrain::stairs_ii(0.03), &dense());
+    assert_eq!(out.regions.len(), 4);
+    assert_eq!(strip(&out), 2 * N);
 }
 
 #[test]
