@@ -243,6 +243,7 @@ impl Segmenter {
                 unlabel(&self.queue, cols, plane_id);
                 continue;
             }
+            let bfs_cells = self.queue.len();
             if params.fit_tolerance_m > 0.0 {
                 self.grow_by_plane_fit(
                     geometry,
@@ -277,6 +278,12 @@ impl Segmenter {
             if count - (boundary_cells.len() - start) < params.min_interior_cells {
                 boundary_cells.truncate(start);
                 unlabel(&self.queue, cols, plane_id);
+                // Cells the plane test added were judged against this plane only: another
+                // region's BFS may still take them.
+                for &packed in &self.queue[bfs_cells..] {
+                    let (row, col) = unpack(packed);
+                    self.visited[row * cols + col] = false;
+                }
                 continue;
             }
             let sum_norm = (normal_sum[0] * normal_sum[0]
