@@ -79,6 +79,27 @@ fn main() {
     if let Some(kd) = env_f64("STANCE_KD") {
         config.joint.stance.kd_nms_per_rad = [kd; 3];
     }
+    if let Some(kp) = env_f64("SWING_KP") {
+        config.joint.swing.kp_nm_per_rad = [kp; 3];
+    }
+    if let Some(kd) = env_f64("SWING_KD") {
+        config.joint.swing.kd_nms_per_rad = [kd; 3];
+    }
+    if let Some(v) = env_f64("CLEARANCE") {
+        config.swing_clearance_m = v;
+    }
+    if let Some(v) = env_f64("SWING_HOLD") {
+        config.swing_hold_fraction = v;
+    }
+    if let Some(v) = env_f64("TD_DEPTH") {
+        config.touchdown_depth_m = v;
+    }
+    if let Some(v) = env_f64("EDGE_CLEAR") {
+        config.footstep.edge_clearance_m = v;
+    }
+    if let Some(v) = env_f64("SWING_S") {
+        config.gait.swing_s = v;
+    }
     if let Some(v) = env_f64("CREEP_V") {
         config.estimator.creep_speed_mps = v;
     }

@@ -66,8 +66,17 @@ pub struct RobotConfig {
     /// Default 0.06.
     pub swing_clearance_m: f64,
     /// The swing ends this far below the foothold, so the foot reaches the ground despite
-    /// tracking error, m. Default 0.01.
+    /// tracking error, m. Default 0.01. The cost: the swing PD presses the landed foot into the
+    /// ground until the swing ends, along the leg rather than straight down (at mu 0.2 a front
+    /// foot's first touchdown slid 1.4 cm; 0.28 cm at 0.005 with a 0.15 hold).
     pub touchdown_depth_m: f64,
+    /// Fraction of each swing the foot spends at rest on its touchdown point before the leg
+    /// turns to stance, in `[0, 0.5]`. Default 0. The joint PD lags the swing, so the foot lands
+    /// while the reference still moves; a hold lets it settle. With 0.15 and a 0.005 m depth
+    /// the robot crossed the stones at mu 0.2 in 6 of 10 seeds (0 of 3 with the defaults), but
+    /// Stairs II at mu 0.2 in 9 of 10 (10 of 10) and one Stairs II seed at 0.8 slipped 11 cm
+    /// (3-5 cm): the shorter motion lags more on long steps.
+    pub swing_hold_fraction: f64,
     /// The goal counts as reached within this horizontal distance of the body estimate, m.
     /// Default 0.03: under the scenarios' 5 cm with room for the estimator's few millimetres
     /// (at 5 cm a robot whose estimate said 4.9 cm stopped 5.2 cm short).
@@ -101,6 +110,7 @@ impl Default for RobotConfig {
             stride_m: 0.28,
             swing_clearance_m: 0.06,
             touchdown_depth_m: 0.01,
+            swing_hold_fraction: 0.0,
             goal_tolerance_m: 0.03,
             health_period_s: 1.0,
             state_period_s: 0.02,
@@ -121,31 +131,32 @@ pub struct RobotConfigError {
 impl RobotConfig {
     /// Checks the stack-level fields (each sub-config validates itself when built).
     pub fn validate(&self) -> Result<(), RobotConfigError> {
-        let positive = |v: f64| v.is_finite() && v > 0.0;
+        const POSITIVE: &str = "must be a positive finite number";
+        const NON_NEGATIVE: &str = "must be a finite number >= 0";
+        let positive = |v: f64| (v.is_finite() && v > 0.0, POSITIVE);
+        let non_negative = |v: f64| (v.is_finite() && v >= 0.0, NON_NEGATIVE);
         let checks = [
             ("mu", positive(self.mu)),
             ("mpc_rate_hz", positive(self.mpc_rate_hz)),
             ("max_body_speed_mps", positive(self.max_body_speed_mps)),
-            (
-                "stride_m",
-                self.stride_m.is_finite() && self.stride_m >= 0.0,
-            ),
+            ("stride_m", non_negative(self.stride_m)),
             ("swing_clearance_m", positive(self.swing_clearance_m)),
             ("goal_tolerance_m", positive(self.goal_tolerance_m)),
+            ("touchdown_depth_m", non_negative(self.touchdown_depth_m)),
             (
-                "touchdown_depth_m",
-                self.touchdown_depth_m.is_finite() && self.touchdown_depth_m >= 0.0,
+                "swing_hold_fraction",
+                (
+                    (0.0..=0.5).contains(&self.swing_hold_fraction),
+                    "must lie in [0, 0.5]",
+                ),
             ),
             ("health_period_s", positive(self.health_period_s)),
             ("state_period_s", positive(self.state_period_s)),
             ("gait.shift_s", positive(self.gait.shift_s)),
             ("gait.swing_s", positive(self.gait.swing_s)),
         ];
-        match checks.iter().find(|(_, ok)| !ok) {
-            Some((field, _)) => Err(RobotConfigError {
-                field,
-                reason: "must be a positive finite number",
-            }),
+        match checks.iter().find(|(_, (ok, _))| !ok) {
+            Some((field, (_, reason))) => Err(RobotConfigError { field, reason }),
             None => Ok(()),
         }
     }

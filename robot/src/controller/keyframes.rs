@@ -257,7 +257,8 @@ impl RobotController {
                 terrain_max,
                 self.config.swing_clearance_m,
                 self.config.gait.swing_s,
-            ),
+            )
+            .with_hold_fraction(self.config.swing_hold_fraction),
             0.0,
         ));
     }

@@ -20,7 +20,11 @@
 //!
 //! A region with no safe, reachable cell is widened before the leg is refused (over stepping
 //! stones the nominal foothold often lies above a gap): a friction-shrunk region to the full
-//! one first, then by 1.5x, twice, by default.
+//! one first, then by 1.5x, twice, by default. Optionally (`edge_clearance_m`), cells clear of
+//! edges rank above all nearer ones in a region: the first safe ring's centre can be as little
+//! as half a cell from the real rim (where the drop beyond is occluded, the cell holding the
+//! rim is binned at the top's height and joins the plane), and on slippery ground a foot on a
+//! rim slides off it.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
@@ -57,6 +61,12 @@ pub struct FootstepConfig {
     /// safe cell centres about 7 cm from a real edge (more than the foot's 2 cm radius plus its
     /// landing error); raise it for finer grids or bigger feet.
     pub min_edge_distance_m: f64,
+    /// Cells at least this far from an edge, m, rank above every nearer one in the same
+    /// region (0 turns this off). Default 0. At 0.045 (from the second safe ring inwards) the
+    /// robot crossed the stones at mu 0.2 in 9 of 10 seeds instead of 6, but climbed Stairs II
+    /// at mu 0.2 in 6 of 10 instead of 9: on narrow treads it moves the feet off the nosing
+    /// ring to longer steps that land short.
+    pub edge_clearance_m: f64,
     /// Largest height change of one step (candidate cell against the foot's current height),
     /// m. Default 0.2: one riser of the paper's stairs (0.135 m, 0.15 m) but never two at once.
     pub max_step_height_m: f64,
@@ -85,6 +95,7 @@ impl Default for FootstepConfig {
             comfortable_extension: 0.85,
             friction_aware: true,
             min_edge_distance_m: 0.0,
+            edge_clearance_m: 0.0,
             max_step_height_m: 0.2,
             widen_steps: 2,
             widen_factor: 1.5,
@@ -114,6 +125,8 @@ pub struct Candidate {
     pub position_in_world: Vector3<f64>,
     /// Weighted score.
     pub score: f64,
+    /// Distance from the cell to the nearest unsafe cell, m.
+    pub distance_to_edge_m: f64,
 }
 
 /// Why no foothold was chosen: the leg is not lifted.
@@ -165,31 +178,33 @@ pub fn plan_foothold(
     let mut result = plan_foothold_within(config, query, radius, candidates);
     // Friction shrinks the first region only: a leg that finds nothing there searches the
     // full region next, then widens from it.
+    if radius < config.search_radius_max_m && result.is_err() {
+        radius = config.search_radius_max_m;
+        result = plan_foothold_within(config, query, radius, candidates);
+    }
     let mut widenings = 0;
     while matches!(
         result,
         Err(NoFoothold::NoSafeCell | NoFoothold::Unreachable)
-    ) {
-        if radius < config.search_radius_max_m {
-            radius = config.search_radius_max_m;
-        } else if widenings < config.widen_steps && growth > 1.0 {
-            radius *= growth;
-            widenings += 1;
-        } else {
-            break;
-        }
+    ) && widenings < config.widen_steps
+        && growth > 1.0
+    {
+        radius *= growth;
+        widenings += 1;
         result = plan_foothold_within(config, query, radius, candidates);
     }
     result
 }
 
-/// [`plan_foothold`] within one search radius, m.
+/// [`plan_foothold`] within one search radius, m: the best-scoring reachable cell clear of
+/// edges (see [`FootstepConfig::edge_clearance_m`]), else the best-scoring reachable rim cell.
 fn plan_foothold_within(
     config: &FootstepConfig,
     query: &FootstepQuery<'_>,
     radius: f64,
     candidates: &mut Vec<Candidate>,
 ) -> Result<Candidate, NoFoothold> {
+    let min_edge_distance_m = config.min_edge_distance_m;
     candidates.clear();
     let terrain = query.terrain;
     let g = &terrain.geometry;
@@ -223,7 +238,7 @@ fn plan_foothold_within(
             if d > radius
                 || !terrain.safe[i]
                 || !terrain.valid[i]
-                || f64::from(terrain.distance_to_edge_m[i]) < config.min_edge_distance_m
+                || f64::from(terrain.distance_to_edge_m[i]) < min_edge_distance_m
             {
                 continue;
             }
@@ -266,6 +281,7 @@ fn plan_foothold_within(
             candidates.push(Candidate {
                 position_in_world,
                 score,
+                distance_to_edge_m: f64::from(terrain.distance_to_edge_m[i]),
             });
         }
     }
@@ -279,7 +295,10 @@ fn plan_foothold_within(
         ..IkConfig::default()
     };
     let mut order: [usize; 8] = [usize::MAX; 8];
-    for (slot, best) in order.iter_mut().zip(top_k(candidates)) {
+    for (slot, best) in order
+        .iter_mut()
+        .zip(top_k(candidates, config.edge_clearance_m))
+    {
         *slot = best;
     }
     for &i in order.iter().filter(|&&i| i != usize::MAX) {
@@ -292,12 +311,23 @@ fn plan_foothold_within(
     Err(NoFoothold::Unreachable)
 }
 
-/// Indices of up to 8 best candidates, best first, without sorting the whole list.
-fn top_k(candidates: &[Candidate]) -> impl Iterator<Item = usize> {
+/// Indices of up to 8 best candidates, best first, without sorting the whole list: cells at
+/// least `clearance_m` from an edge before the others, each group by score.
+fn top_k(candidates: &[Candidate], clearance_m: f64) -> impl Iterator<Item = usize> {
+    // Scores lie in [0, sum of weights]; the offset puts every clear cell above every rim.
+    let rank = |c: &Candidate| {
+        c.score
+            + if c.distance_to_edge_m >= clearance_m {
+                1e6
+            } else {
+                0.0
+            }
+    };
     let mut best: [(f64, usize); 8] = [(f64::NEG_INFINITY, usize::MAX); 8];
     for (i, c) in candidates.iter().enumerate() {
-        if c.score > best[7].0 {
-            best[7] = (c.score, i);
+        let r = rank(c);
+        if r > best[7].0 {
+            best[7] = (r, i);
             best.sort_by(|a, b| b.0.total_cmp(&a.0));
         }
     }
@@ -383,6 +413,72 @@ mod tests {
         }
         // Most nominal points have a safe tread within the 10 cm search radius.
         assert!(chosen > 200, "only {chosen} footholds found");
+    }
+
+    /// Over Stairs II at mu 0.2, for nominal footholds on a 2 cm lattice: how many chosen cells
+    /// lie within `clearance_m` of an edge while the region held a reachable cell at least that
+    /// far, and how many footholds were chosen.
+    fn rims_chosen_beside_clear_cells(config: &FootstepConfig, clearance_m: f64) -> (usize, usize) {
+        let perception = stairs_ii_map();
+        let terrain = perception.output();
+        let model = QuadrupedModel::canine().expect("canine");
+        let leg = model.leg(foothold_protocol::Leg::LF);
+        let mut candidates = Vec::new();
+        let (mut rims, mut chosen) = (0, 0);
+        for ix in 0..20 {
+            for iy in 0..=10 {
+                let nominal = [0.05 + ix as f64 * 0.02, iy as f64 * 0.02];
+                let body = Isometry3::from_parts(
+                    Translation3::new(nominal[0] - 0.22, 0.0, 0.35),
+                    nalgebra::UnitQuaternion::identity(),
+                );
+                let query = FootstepQuery {
+                    terrain,
+                    leg,
+                    world_from_body: &body,
+                    nominal_xy_in_world: nominal,
+                    lift_off_z_m: 0.0,
+                    mu: 0.2,
+                };
+                if let Ok(foothold) = plan_foothold(config, &query, &mut candidates) {
+                    chosen += 1;
+                    let ik = IkConfig {
+                        global_search: false,
+                        ..IkConfig::default()
+                    };
+                    let clear_exists = candidates.iter().any(|c| {
+                        let foot_in_body = body.inverse() * Point3::from(c.position_in_world);
+                        c.distance_to_edge_m >= clearance_m
+                            && leg.reachability(&foot_in_body.coords, &ik).reachable
+                    });
+                    if clear_exists && foothold.distance_to_edge_m < clearance_m {
+                        rims += 1;
+                    }
+                }
+            }
+        }
+        (rims, chosen)
+    }
+
+    #[test]
+    fn a_cell_clear_of_edges_is_chosen_over_a_rim_in_the_same_region() {
+        let config = FootstepConfig {
+            edge_clearance_m: 0.045,
+            ..FootstepConfig::default()
+        };
+        let (rims, chosen) = rims_chosen_beside_clear_cells(&config, config.edge_clearance_m);
+        assert!(chosen > 100, "only {chosen} footholds");
+        assert_eq!(
+            rims, 0,
+            "{rims} of {chosen} footholds on a rim beside a clear cell"
+        );
+        // Without the preference the score alone often picks the rim.
+        let score_only = FootstepConfig {
+            edge_clearance_m: 0.0,
+            ..config.clone()
+        };
+        let (rims, _) = rims_chosen_beside_clear_cells(&score_only, config.edge_clearance_m);
+        assert!(rims > 10, "only {rims} rims without the preference");
     }
 
     #[test]

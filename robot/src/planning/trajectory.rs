@@ -24,6 +24,9 @@ pub struct SwingTrajectory {
     pub apex_z_m: f64,
     /// Duration, s.
     pub duration_s: f64,
+    /// Fraction of the duration at the end during which the foot rests on its touchdown point
+    /// (zero reference velocity), in `[0, 0.5]`; the motion fills the rest. Default 0.
+    pub hold_fraction: f64,
 }
 
 impl SwingTrajectory {
@@ -49,6 +52,20 @@ impl SwingTrajectory {
             end_in_world,
             apex_z_m: top + clearance_m,
             duration_s: duration_s.max(1e-3),
+            hold_fraction: 0.0,
+        }
+    }
+
+    /// The same swing with the foot at rest on its touchdown point for the last `fraction` of
+    /// the duration (clamped to `[0, 0.5]`).
+    pub fn with_hold_fraction(self, fraction: f64) -> Self {
+        SwingTrajectory {
+            hold_fraction: if fraction.is_finite() {
+                fraction.clamp(0.0, 0.5)
+            } else {
+                0.0
+            },
+            ..self
         }
     }
 
@@ -61,24 +78,22 @@ impl SwingTrajectory {
     /// joint PD still lags horizontally catches up before it touches down instead of landing
     /// short (3-4 cm short, near a nosing, with 80 % horizontal).
     pub fn sample(&self, t_s: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let u = (t_s / self.duration_s).clamp(0.0, 1.0);
+        let motion_s = self.duration_s * (1.0 - self.hold_fraction);
+        let u = (t_s / motion_s).clamp(0.0, 1.0);
         let (lo, hi) = (0.15, 0.7);
         let (sh, dsh) = min_jerk((u - lo) / (hi - lo));
-        let horizontal_rate = dsh / (hi - lo) / self.duration_s;
+        let horizontal_rate = dsh / (hi - lo) / motion_s;
         let delta = self.end_in_world - self.start_in_world;
         let mut p = self.start_in_world + delta * sh;
         let mut v = delta * horizontal_rate;
         let (z, vz) = if u < 0.5 {
             let (s, ds) = min_jerk(u / 0.5);
             let rise = self.apex_z_m - self.start_in_world.z;
-            (
-                self.start_in_world.z + rise * s,
-                rise * ds / 0.5 / self.duration_s,
-            )
+            (self.start_in_world.z + rise * s, rise * ds / 0.5 / motion_s)
         } else {
             let (s, ds) = min_jerk((u - 0.5) / 0.5);
             let fall = self.end_in_world.z - self.apex_z_m;
-            (self.apex_z_m + fall * s, fall * ds / 0.5 / self.duration_s)
+            (self.apex_z_m + fall * s, fall * ds / 0.5 / motion_s)
         };
         p.z = z;
         v.z = vz;
@@ -120,6 +135,24 @@ mod tests {
     }
 
     #[test]
+    fn a_held_swing_rests_on_its_foothold_for_the_held_fraction() {
+        let start = Vector3::new(0.0, 0.0, 0.0);
+        let end = Vector3::new(0.2, 0.0, 0.15);
+        let swing = SwingTrajectory::new(start, end, 0.15, 0.06, 0.3).with_hold_fraction(0.15);
+        // The motion ends at 85 % of 0.3 s = 0.255 s; from then on the foot rests at the end.
+        for k in 0..=45 {
+            let t = 0.255 + k as f64 * 0.001;
+            let (p, v) = swing.sample(t);
+            assert!((p - end).norm() < 1e-12 && v.norm() < 1e-12, "t = {t}");
+        }
+        // Before it, the foot is still on its way.
+        assert!((swing.sample(0.2).0 - end).norm() > 1e-3);
+        // Out-of-range fractions are clamped, NaN is no hold.
+        assert_eq!(swing.with_hold_fraction(0.9).hold_fraction, 0.5);
+        assert_eq!(swing.with_hold_fraction(f64::NAN).hold_fraction, 0.0);
+    }
+
+    #[test]
     fn swing_velocity_matches_finite_differences() {
         let swing = SwingTrajectory::new(
             Vector3::new(0.0, 0.0, 0.0),
@@ -127,7 +160,8 @@ mod tests {
             0.05,
             0.06,
             0.35,
-        );
+        )
+        .with_hold_fraction(0.15);
         let h = 1e-6;
         for k in 1..35 {
             let t = k as f64 * 0.01;
