@@ -56,10 +56,12 @@ pub struct FootstepConfig {
     pub comfortable_extension: f64,
     /// Include friction (the method) or leave it out (the baseline). Default true.
     pub friction_aware: bool,
-    /// Smallest distance of a chosen cell from the nearest unsafe cell, m. Default 0: on 3 cm
-    /// cells the border cells whose normals straddle the drop and the eroded ring already keep
-    /// safe cell centres about 7 cm from a real edge (more than the foot's 2 cm radius plus its
-    /// landing error); raise it for finer grids or bigger feet.
+    /// Smallest distance of a chosen cell from the nearest unsafe cell, m. Default 0. On 3 cm
+    /// cells a safe cell centre lies 4.5-7.5 cm from a rim whose drop the sensor sees (the cell
+    /// holding the rim straddles the drop and drops out of the plane), but only 1.5-4.5 cm from
+    /// one whose drop is occluded (that cell is binned at the top's height and joins the plane
+    /// as its edge). A hard margin of one cell empties Stairs II's narrow treads; see
+    /// [`Self::edge_clearance_m`] for the soft preference.
     pub min_edge_distance_m: f64,
     /// Cells at least this far from an edge, m, rank above every nearer one in the same
     /// region (0 turns this off). Default 0. At 0.045 (from the second safe ring inwards) the
