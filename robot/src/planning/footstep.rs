@@ -64,10 +64,11 @@ pub struct FootstepConfig {
     /// [`Self::edge_clearance_m`] for the soft preference.
     pub min_edge_distance_m: f64,
     /// Cells at least this far from an edge, m, rank above every nearer one in the same
-    /// region (0 turns this off). Default 0. At 0.045 (from the second safe ring inwards) the
-    /// robot crossed the stones at mu 0.2 in 9 of 10 seeds instead of 6, but climbed Stairs II
-    /// at mu 0.2 in 6 of 10 instead of 9: on narrow treads it moves the feet off the nosing
-    /// ring to longer steps that land short.
+    /// region (0 turns this off). Default 0. At 0.045 (from the second safe ring inwards), with
+    /// the swing hold on (`RobotConfig::swing_hold_fraction` 0.15, touchdown depth 0.005 m),
+    /// the robot crossed the stones at mu 0.2 in 9 of 10 seeds instead of 6, but climbed
+    /// Stairs II at mu 0.2 in 6 of 10 instead of 9: on narrow treads it moves the feet off the
+    /// nosing ring to longer steps that land short.
     pub edge_clearance_m: f64,
     /// Largest height change of one step (candidate cell against the foot's current height),
     /// m. Default 0.2: one riser of the paper's stairs (0.135 m, 0.15 m) but never two at once.
@@ -319,7 +320,7 @@ fn top_k(candidates: &[Candidate], clearance_m: f64) -> impl Iterator<Item = usi
     // Scores lie in [0, sum of weights]; the offset puts every clear cell above every rim.
     let rank = |c: &Candidate| {
         c.score
-            + if c.distance_to_edge_m >= clearance_m {
+            + if clearance_m > 0.0 && c.distance_to_edge_m >= clearance_m {
                 1e6
             } else {
                 0.0
